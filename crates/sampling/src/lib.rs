@@ -1,0 +1,21 @@
+//! # veach-sampling
+//!
+//! The Monte Carlo toolbox of veach: random number streams, orthonormal frames, warps from the
+//! unit square to the domains a renderer integrates over, discrete distributions, and typed pdf
+//! measures. Every warp `sample_*` stands next to its `pdf_*`, and every pdf states the measure
+//! it is a density in (as in pbrt-v4's `sampling.h`).
+//!
+//! The [`chi2`] module holds the goodness-of-fit harness (pbrt-v4 `bsdfs_test.cpp`, Mitsuba
+//! `chi2.py`) that the crates above use to test their own samplers.
+
+pub mod chi2;
+pub mod distribution;
+pub mod frame;
+pub mod measure;
+pub mod rng;
+pub mod warp;
+
+pub use distribution::AliasTable;
+pub use frame::Frame;
+pub use measure::{PdfArea, PdfSolidAngle, area_to_solid_angle};
+pub use rng::Pcg32;
