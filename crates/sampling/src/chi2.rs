@@ -61,16 +61,25 @@ impl SphericalGrid {
     fn direction(&self, theta: f64, phi: f64) -> Vec3 {
         let (st, ct) = theta.sin_cos();
         let (sp, cp) = phi.sin_cos();
-        self.frame.to_world(Vec3::new((st * cp) as f32, (st * sp) as f32, ct as f32))
+        let f = &self.frame;
+        let w = f.s.as_dvec3() * (st * cp) + f.t.as_dvec3() * (st * sp) + f.n.as_dvec3() * ct;
+        w.as_vec3()
     }
 
     fn cell_of(&self, w: Vec3) -> usize {
-        let l = self.frame.to_local(w);
-        let theta = (l.z as f64).clamp(-1.0, 1.0).acos();
+        // Local coordinates in f64, θ′ by atan2: accurate for caps far narrower than f32's
+        // resolution of cos θ near 1.
+        let w = w.as_dvec3();
+        let l = glam::DVec3::new(
+            w.dot(self.frame.s.as_dvec3()),
+            w.dot(self.frame.t.as_dvec3()),
+            w.dot(self.frame.n.as_dvec3()),
+        );
+        let theta = (l.x.hypot(l.y)).atan2(l.z);
         if theta >= self.theta_max {
             return self.theta_res * self.phi_res;
         }
-        let mut phi = (l.y as f64).atan2(l.x as f64);
+        let mut phi = l.y.atan2(l.x);
         if phi < 0.0 {
             phi += 2.0 * PI;
         }
@@ -81,7 +90,13 @@ impl SphericalGrid {
 }
 
 /// Adaptive Simpson quadrature of `f` over [a, b] to absolute tolerance `eps`.
-pub fn adaptive_simpson(f: &mut dyn FnMut(f64) -> f64, a: f64, b: f64, eps: f64, max_depth: u32) -> f64 {
+pub fn adaptive_simpson(
+    f: &mut dyn FnMut(f64) -> f64,
+    a: f64,
+    b: f64,
+    eps: f64,
+    max_depth: u32,
+) -> f64 {
     fn rec(
         f: &mut dyn FnMut(f64) -> f64,
         a: f64,
@@ -115,7 +130,15 @@ pub fn adaptive_simpson(f: &mut dyn FnMut(f64) -> f64, a: f64, b: f64, eps: f64,
 
 /// ∫∫ over θ′ ∈ [t0, t1], φ′ ∈ [p0, p1] of pdf(ω) sin θ′, by nested adaptive Simpson with a
 /// 4 × 4 pre-split (so a lobe narrower than a cell is not missed by the first evaluations).
-fn integrate_patch(grid: &SphericalGrid, pdf: &dyn Fn(Vec3) -> f64, t0: f64, t1: f64, p0: f64, p1: f64, eps: f64) -> f64 {
+fn integrate_patch(
+    grid: &SphericalGrid,
+    pdf: &dyn Fn(Vec3) -> f64,
+    t0: f64,
+    t1: f64,
+    p0: f64,
+    p1: f64,
+    eps: f64,
+) -> f64 {
     const SPLIT: usize = 4;
     let mut total = 0.0;
     for a in 0..SPLIT {
@@ -128,7 +151,13 @@ fn integrate_patch(grid: &SphericalGrid, pdf: &dyn Fn(Vec3) -> f64, t0: f64, t1:
             total += adaptive_simpson(
                 &mut |theta| {
                     let s = theta.sin();
-                    adaptive_simpson(&mut |phi| pdf(grid.direction(theta, phi)) * s, pa, pb, sub_eps, 10)
+                    adaptive_simpson(
+                        &mut |phi| pdf(grid.direction(theta, phi)) * s,
+                        pa,
+                        pb,
+                        sub_eps,
+                        10,
+                    )
                 },
                 ta,
                 tb,
@@ -194,7 +223,11 @@ impl std::fmt::Display for Chi2Outcome {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match &self.failure {
             Some(why) => write!(f, "failed: {why}"),
-            None => write!(f, "chi2 = {:.2}, dof = {}, p = {:.4}", self.statistic, self.dof, self.p_value),
+            None => write!(
+                f,
+                "chi2 = {:.2}, dof = {}, p = {:.4}",
+                self.statistic, self.dof, self.p_value
+            ),
         }
     }
 }
@@ -218,20 +251,30 @@ pub fn chi2_test(
                     statistic: f64::INFINITY,
                     dof: 0,
                     p_value: 0.0,
-                    failure: Some(format!("sampler returned a non-unit or non-finite direction {w}")),
+                    failure: Some(format!(
+                        "sampler returned a non-unit or non-finite direction {w}"
+                    )),
                 };
             }
             observed[grid.cell_of(w)] += 1.0;
         }
     }
-    let expected: Vec<f64> = integrate_cells(grid, &pdf, 1e-7).into_iter().map(|p| p * samples as f64).collect();
+    let expected: Vec<f64> = integrate_cells(grid, &pdf, 1e-7)
+        .into_iter()
+        .map(|p| p * samples as f64)
+        .collect();
     chi2_from_counts(&observed, &expected, 5.0, samples as f64)
 }
 
 /// Pearson's test on given observed and expected counts, pooling cells whose expected count is
 /// below `min_expected` (pbrt-v4's scheme). Observations in cells of zero expected count fail
 /// the test when they exceed `total × 1e-5` (room for rounding at cell boundaries).
-pub fn chi2_from_counts(observed: &[f64], expected: &[f64], min_expected: f64, total: f64) -> Chi2Outcome {
+pub fn chi2_from_counts(
+    observed: &[f64],
+    expected: &[f64],
+    min_expected: f64,
+    total: f64,
+) -> Chi2Outcome {
     let mut order: Vec<usize> = (0..observed.len()).collect();
     order.sort_by(|&a, &b| expected[a].total_cmp(&expected[b]));
     let (mut pooled_obs, mut pooled_exp, mut pooled_cells) = (0.0, 0.0, 0usize);
@@ -243,7 +286,9 @@ pub fn chi2_from_counts(observed: &[f64], expected: &[f64], min_expected: f64, t
                 statistic: f64::INFINITY,
                 dof: 0,
                 p_value: 0.0,
-                failure: Some(format!("expected count of cell {i} is {e}: the pdf is not finite")),
+                failure: Some(format!(
+                    "expected count of cell {i} is {e}: the pdf is not finite"
+                )),
             };
         }
         if e == 0.0 {
@@ -252,7 +297,9 @@ pub fn chi2_from_counts(observed: &[f64], expected: &[f64], min_expected: f64, t
                     statistic: f64::INFINITY,
                     dof: 0,
                     p_value: 0.0,
-                    failure: Some(format!("{o} samples in cell {i}, where the pdf integrates to 0")),
+                    failure: Some(format!(
+                        "{o} samples in cell {i}, where the pdf integrates to 0"
+                    )),
                 };
             }
         } else if e < min_expected || (pooled_exp > 0.0 && pooled_exp < min_expected) {
@@ -269,8 +316,17 @@ pub fn chi2_from_counts(observed: &[f64], expected: &[f64], min_expected: f64, t
         dof += 1;
     }
     let dof = dof.saturating_sub(1);
-    let p_value = if dof == 0 { 1.0 } else { chi2_survival(chsq, dof as f64) };
-    Chi2Outcome { statistic: chsq, dof, p_value, failure: None }
+    let p_value = if dof == 0 {
+        1.0
+    } else {
+        chi2_survival(chsq, dof as f64)
+    };
+    Chi2Outcome {
+        statistic: chsq,
+        dof,
+        p_value,
+        failure: None,
+    }
 }
 
 /// Šidák's per-test significance for `tests` independent tests at family-wise level `alpha`:
@@ -374,7 +430,13 @@ mod tests {
     fn simpson_integrates_smooth_and_peaked_functions() {
         let s = adaptive_simpson(&mut |x| x.sin(), 0.0, PI, 1e-10, 20);
         assert!((s - 2.0).abs() < 1e-9);
-        let g = adaptive_simpson(&mut |x| (-(x * x) / (2.0 * 1e-4)).exp(), -1.0, 1.0, 1e-10, 30);
+        let g = adaptive_simpson(
+            &mut |x| (-(x * x) / (2.0 * 1e-4)).exp(),
+            -1.0,
+            1.0,
+            1e-10,
+            30,
+        );
         assert!((g - (2.0 * PI * 1e-4).sqrt()).abs() < 1e-8);
     }
 }

@@ -19,17 +19,22 @@ impl AliasTable {
     /// any weight is negative or not finite, or they all are zero.
     pub fn new(weights: &[f32]) -> Option<Self> {
         let n = weights.len();
-        if n == 0 || n > u32::MAX as usize || weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
+        if n == 0 || n > u32::MAX as usize || weights.iter().any(|w| !(w.is_finite() && *w >= 0.0))
+        {
             return None;
         }
         let total: f64 = weights.iter().map(|&w| w as f64).sum();
         if !(total > 0.0) {
             return None;
         }
-        let mut scaled: Vec<f64> = weights.iter().map(|&w| w as f64 * n as f64 / total).collect();
+        let mut scaled: Vec<f64> = weights
+            .iter()
+            .map(|&w| w as f64 * n as f64 / total)
+            .collect();
         let mut prob = vec![1.0f32; n];
         let mut alias: Vec<u32> = (0..n as u32).collect();
-        let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| scaled[i] < 1.0);
+        let (mut small, mut large): (Vec<usize>, Vec<usize>) =
+            (0..n).partition(|&i| scaled[i] < 1.0);
         while let (Some(&s), Some(&l)) = (small.last(), large.last()) {
             small.pop();
             prob[s] = scaled[s] as f32;
@@ -74,7 +79,11 @@ impl AliasTable {
         let x = u * n as f32;
         let cell = (x as usize).min(n - 1);
         let frac = (x - cell as f32).clamp(0.0, 1.0);
-        let i = if frac < self.prob[cell] { cell } else { self.alias[cell] as usize };
+        let i = if frac < self.prob[cell] {
+            cell
+        } else {
+            self.alias[cell] as usize
+        };
         (i, self.pmf[i])
     }
 

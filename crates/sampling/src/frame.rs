@@ -38,7 +38,11 @@ impl Frame {
             return Frame::from_normal(n);
         }
         let s = s / len2.sqrt();
-        Frame { s, t: n.cross(s), n }
+        Frame {
+            s,
+            t: n.cross(s),
+            n,
+        }
     }
 
     /// World → local: the components of `v` along (s, t, n).
@@ -66,13 +70,21 @@ mod tests {
         let mut normals: Vec<Vec3> = (0..10_000)
             .map(|_| sample_uniform_sphere(rng.next_2d()))
             .collect();
-        normals.extend([Vec3::Z, -Vec3::Z, Vec3::X, -Vec3::Y, Vec3::new(0.0, -1e-8, -1.0).normalize()]);
+        normals.extend([
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::X,
+            -Vec3::Y,
+            Vec3::new(0.0, -1e-8, -1.0).normalize(),
+        ]);
         for n in normals {
             let f = Frame::from_normal(n);
             for v in [f.s, f.t, f.n] {
                 assert!((v.length() - 1.0).abs() < 1e-5, "{n} {f:?}");
             }
-            assert!(f.s.dot(f.t).abs() < 1e-5 && f.s.dot(f.n).abs() < 1e-5 && f.t.dot(f.n).abs() < 1e-5);
+            assert!(
+                f.s.dot(f.t).abs() < 1e-5 && f.s.dot(f.n).abs() < 1e-5 && f.t.dot(f.n).abs() < 1e-5
+            );
             assert!((f.s.cross(f.t) - f.n).length() < 1e-5);
             let v = Vec3::new(0.3, -0.5, 0.8);
             assert!((f.to_local(f.to_world(v)) - v).length() < 1e-5);

@@ -76,7 +76,11 @@ pdf_ops!(PdfArea);
 /// does, such a sample is reported with density 0 (it lies in a set of measure zero and must not
 /// contribute), so that no infinity ever reaches an estimator.
 #[inline]
-pub fn area_to_solid_angle(p: PdfArea, distance_squared: f32, abs_cos_theta_y: f32) -> PdfSolidAngle {
+pub fn area_to_solid_angle(
+    p: PdfArea,
+    distance_squared: f32,
+    abs_cos_theta_y: f32,
+) -> PdfSolidAngle {
     let v = p.0 * distance_squared / abs_cos_theta_y.abs();
     if v.is_finite() {
         PdfSolidAngle(v)
@@ -93,8 +97,14 @@ mod tests {
     fn conversion_and_edge_on() {
         let p = area_to_solid_angle(PdfArea(0.5), 4.0, 0.5);
         assert_eq!(p, PdfSolidAngle(4.0));
-        assert_eq!(area_to_solid_angle(PdfArea(1.0), 1.0, 0.0), PdfSolidAngle::ZERO);
+        assert_eq!(
+            area_to_solid_angle(PdfArea(1.0), 1.0, 0.0),
+            PdfSolidAngle::ZERO
+        );
         assert!(!PdfSolidAngle::ZERO.is_positive());
-        assert_eq!(PdfSolidAngle(2.0) * 0.25 + PdfSolidAngle(1.0), PdfSolidAngle(1.5));
+        assert_eq!(
+            PdfSolidAngle(2.0) * 0.25 + PdfSolidAngle(1.0),
+            PdfSolidAngle(1.5)
+        );
     }
 }

@@ -69,10 +69,7 @@ impl Pcg32 {
 
     #[inline]
     fn step(&mut self) {
-        self.state = self
-            .state
-            .wrapping_mul(MULTIPLIER)
-            .wrapping_add(self.inc);
+        self.state = self.state.wrapping_mul(MULTIPLIER).wrapping_add(self.inc);
     }
 
     /// The next 32 uniformly distributed bits.

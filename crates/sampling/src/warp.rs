@@ -16,6 +16,7 @@ pub use hemisphere::{
 };
 pub use sphere::{pdf_uniform_sphere, sample_uniform_sphere};
 pub use spherical_triangle::{
+    SPHERICAL_TRIANGLE_MAX_SOLID_ANGLE, SPHERICAL_TRIANGLE_MIN_SOLID_ANGLE,
     SphericalTriangleSample, pdf_spherical_triangle, sample_spherical_triangle,
     spherical_triangle_solid_angle,
 };

@@ -1,6 +1,5 @@
 use crate::measure::PdfSolidAngle;
-use glam::{Vec2, Vec3};
-use std::f32::consts::PI;
+use glam::{DVec3, Vec2, Vec3};
 
 /// A direction drawn uniformly in the solid angle that a triangle subtends.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,14 +17,36 @@ pub struct SphericalTriangleSample {
 /// `tan(Ω/2) = |a · (b × c)| / (1 + a·b + b·c + c·a)`, evaluated with `atan2` so it stays
 /// accurate for tiny and for hemisphere-sized triangles alike. Ω ∈ [0, 2π].
 #[inline]
+/// Evaluated in f64 (the triple product of nearly parallel unit vectors cancels badly in f32).
+#[inline]
 pub fn spherical_triangle_solid_angle(p: Vec3, v: &[Vec3; 3]) -> f32 {
-    let a = (v[0] - p).normalize_or_zero();
-    let b = (v[1] - p).normalize_or_zero();
-    let c = (v[2] - p).normalize_or_zero();
+    let p = p.as_dvec3();
+    let a = (v[0].as_dvec3() - p).normalize_or_zero();
+    let b = (v[1].as_dvec3() - p).normalize_or_zero();
+    let c = (v[2].as_dvec3() - p).normalize_or_zero();
+    solid_angle_f64(a, b, c) as f32
+}
+
+/// The smallest solid angle (sr) for which veach's lights use [`sample_spherical_triangle`]
+/// rather than area sampling: pbrt-v4's `MinSphericalSampleArea`. Below it the spherical map
+/// brings no variance reduction (the triangle is nearly a point) and costs more.
+pub const SPHERICAL_TRIANGLE_MIN_SOLID_ANGLE: f32 = 3e-4;
+
+/// The largest solid angle (sr) for which veach's lights use [`sample_spherical_triangle`]:
+/// pbrt-v4's `MaxSphericalSampleArea` (6.22 sr, just under 2π), beyond which the triangle
+/// wraps around the point and the map degenerates.
+pub const SPHERICAL_TRIANGLE_MAX_SOLID_ANGLE: f32 = 6.22;
+
+#[inline]
+fn solid_angle_f64(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     let num = a.dot(b.cross(c)).abs();
     let den = 1.0 + a.dot(b) + b.dot(c) + c.dot(a);
     let omega = 2.0 * num.atan2(den);
-    if omega.is_finite() { omega.max(0.0) } else { 0.0 }
+    if omega.is_finite() {
+        omega.max(0.0)
+    } else {
+        0.0
+    }
 }
 
 /// Density of [`sample_spherical_triangle`] with respect to solid angle: 1/Ω for directions
@@ -42,9 +63,9 @@ pub fn pdf_spherical_triangle(p: Vec3, v: &[Vec3; 3]) -> PdfSolidAngle {
 
 /// The angle between unit vectors, accurate near 0 and π (pbrt-v4's `AngleBetween`).
 #[inline]
-fn angle_between(a: Vec3, b: Vec3) -> f32 {
+fn angle_between(a: DVec3, b: DVec3) -> f64 {
     if a.dot(b) < 0.0 {
-        PI - 2.0 * ((a + b).length() / 2.0).min(1.0).asin()
+        std::f64::consts::PI - 2.0 * ((a + b).length() / 2.0).min(1.0).asin()
     } else {
         2.0 * ((b - a).length() / 2.0).min(1.0).asin()
     }
@@ -52,7 +73,7 @@ fn angle_between(a: Vec3, b: Vec3) -> f32 {
 
 /// The component of `v` orthogonal to the unit vector `w`, normalised.
 #[inline]
-fn orthonormal_part(v: Vec3, w: Vec3) -> Vec3 {
+fn orthonormal_part(v: DVec3, w: DVec3) -> DVec3 {
     (v - w * w.dot(v)).normalize_or_zero()
 }
 
@@ -61,30 +82,40 @@ fn orthonormal_part(v: Vec3, w: Vec3) -> Vec3 {
 /// solid angle with pdf 1/Ω, Ω from [`spherical_triangle_solid_angle`].
 ///
 /// u₀ chooses the sub-triangle of area u₀ Ω (which fixes the third vertex C′ on arc AC), u₁ the
-/// point on arc B C′. Follows pbrt-v4's numerically careful formulation. Returns `None` for a
-/// triangle that is degenerate as seen from `p` (Ω = 0 or collinear vertices); callers fall
-/// back to area sampling there.
-pub fn sample_spherical_triangle(p: Vec3, v: &[Vec3; 3], u: Vec2) -> Option<SphericalTriangleSample> {
-    let a = (v[0] - p).normalize_or_zero();
-    let b = (v[1] - p).normalize_or_zero();
-    let c = (v[2] - p).normalize_or_zero();
-    let omega = spherical_triangle_solid_angle(p, v);
+/// point on arc B C′. Follows pbrt-v4's formulation, evaluated in f64: in f32 the map leaks
+/// samples outside triangles below Ω ≈ 1e-3 sr, in f64 it holds far below the
+/// [`SPHERICAL_TRIANGLE_MIN_SOLID_ANGLE`] at which lights switch to area sampling anyway.
+/// Returns `None` for a triangle that is degenerate as seen from `p` (Ω = 0 or collinear
+/// vertices); callers fall back to area sampling there.
+pub fn sample_spherical_triangle(
+    p: Vec3,
+    v: &[Vec3; 3],
+    u: Vec2,
+) -> Option<SphericalTriangleSample> {
+    let pd = p.as_dvec3();
+    let (v0, v1, v2) = (v[0].as_dvec3(), v[1].as_dvec3(), v[2].as_dvec3());
+    let a = (v0 - pd).normalize_or_zero();
+    let b = (v1 - pd).normalize_or_zero();
+    let c = (v2 - pd).normalize_or_zero();
+    let omega = solid_angle_f64(a, b, c);
     if !(omega > 0.0) {
         return None;
     }
-    // Normals of the great circles through each edge.
+    // Normals of the great circles through the edges AB and CA.
     let n_ab = a.cross(b);
-    let n_bc = b.cross(c);
     let n_ca = c.cross(a);
-    if n_ab.length_squared() == 0.0 || n_bc.length_squared() == 0.0 || n_ca.length_squared() == 0.0 {
+    if n_ab.length_squared() == 0.0
+        || n_ca.length_squared() == 0.0
+        || b.cross(c).length_squared() == 0.0
+    {
         return None;
     }
     let (n_ab, n_ca) = (n_ab.normalize(), n_ca.normalize());
     // Interior angle at A.
     let alpha = angle_between(n_ab, -n_ca);
 
-    // Area of the sub-triangle A B C′, plus π (its angle sum).
-    let a_pi = u.x * omega + PI;
+    // Area of the sub-triangle A B C′ is u₀ Ω; its angle sum is that plus π.
+    let a_pi = u.x as f64 * omega + std::f64::consts::PI;
     let (sin_ap, cos_ap) = a_pi.sin_cos();
     let (sin_alpha, cos_alpha) = alpha.sin_cos();
     let sin_phi = sin_ap * cos_alpha - cos_ap * sin_alpha;
@@ -92,7 +123,7 @@ pub fn sample_spherical_triangle(p: Vec3, v: &[Vec3; 3], u: Vec2) -> Option<Sphe
     let k1 = cos_phi + cos_alpha;
     let k2 = sin_phi - sin_alpha * a.dot(b);
     let den = (k2 * sin_phi + k1 * cos_phi) * sin_alpha;
-    let mut cos_bp = (k2 + (k2 * cos_phi - k1 * sin_phi)) * cos_alpha / den;
+    let mut cos_bp = (k2 + (k2 * cos_phi - k1 * sin_phi) * cos_alpha) / den;
     if !cos_bp.is_finite() {
         cos_bp = 1.0;
     }
@@ -102,20 +133,19 @@ pub fn sample_spherical_triangle(p: Vec3, v: &[Vec3; 3], u: Vec2) -> Option<Sphe
     let c_p = cos_bp * a + sin_bp * orthonormal_part(c, a);
 
     // The direction on arc B C′ at a uniformly chosen cos.
-    let cos_theta = 1.0 - u.y * (1.0 - c_p.dot(b));
+    let cos_theta = 1.0 - u.y as f64 * (1.0 - c_p.dot(b));
     let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
     let wi = (cos_theta * b + sin_theta * orthonormal_part(c_p, b)).normalize_or_zero();
-    if wi == Vec3::ZERO {
+    if wi == DVec3::ZERO {
         return None;
     }
 
     // Where wi meets the planar triangle (Möller–Trumbore barycentrics), clamped inside.
-    let e1 = v[1] - v[0];
-    let e2 = v[2] - v[0];
+    let e1 = v1 - v0;
+    let e2 = v2 - v0;
     let s1 = wi.cross(e2);
-    let divisor = s1.dot(e1);
-    let inv = 1.0 / divisor;
-    let s = p - v[0];
+    let inv = 1.0 / s1.dot(e1);
+    let s = pd - v0;
     let mut b1 = (s.dot(s1) * inv).clamp(0.0, 1.0);
     let mut b2 = (wi.dot(s.cross(e1)) * inv).clamp(0.0, 1.0);
     if !(b1.is_finite() && b2.is_finite()) {
@@ -127,8 +157,8 @@ pub fn sample_spherical_triangle(p: Vec3, v: &[Vec3; 3], u: Vec2) -> Option<Sphe
         b2 /= sum;
     }
     Some(SphericalTriangleSample {
-        wi,
-        barycentrics: [1.0 - b1 - b2, b1, b2],
-        pdf: PdfSolidAngle(1.0 / omega),
+        wi: wi.as_vec3(),
+        barycentrics: [(1.0 - b1 - b2) as f32, b1 as f32, b2 as f32],
+        pdf: PdfSolidAngle((1.0 / omega) as f32),
     })
 }
