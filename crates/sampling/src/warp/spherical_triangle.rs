@@ -16,7 +16,6 @@ pub struct SphericalTriangleSample {
 /// Solid Angle of a Plane Triangle"): with unit vectors a, b, c from p to the vertices,
 /// `tan(Ω/2) = |a · (b × c)| / (1 + a·b + b·c + c·a)`, evaluated with `atan2` so it stays
 /// accurate for tiny and for hemisphere-sized triangles alike. Ω ∈ [0, 2π].
-#[inline]
 /// Evaluated in f64 (the triple product of nearly parallel unit vectors cancels badly in f32).
 #[inline]
 pub fn spherical_triangle_solid_angle(p: Vec3, v: &[Vec3; 3]) -> f32 {

@@ -1,0 +1,307 @@
+//! MIS weighting functions (Veach & Guibas 1995; Veach 1997, ch. 9).
+//!
+//! A weight is asked for technique `i` at a sample x drawn by technique `i`, given for every
+//! technique k the value `q[k] = n_k p_k(x)` (multi-sample model: n_k samples from technique k)
+//! or `q[k] = c_k p_k(x)` (one-sample model: technique k chosen with probability c_k), all
+//! densities in the same measure, and `n[k]` (the sample counts, or the c_k).
+//!
+//! The combined estimator `F = Σᵢ 1/nᵢ Σⱼ wᵢ(Xᵢⱼ) f(Xᵢⱼ)/pᵢ(Xᵢⱼ)` is unbiased if and only if
+//! `Σᵢ wᵢ(x) = 1` wherever f(x) ≠ 0, and `wᵢ(x) = 0` wherever `pᵢ(x) = 0` (Veach 1997, eq. 9.3).
+//! Every weight here satisfies both for any `q` with at least one positive entry; an infinite
+//! `q[k]` (a technique whose density is a Dirac at x) takes the whole weight, shared equally
+//! among infinite entries.
+
+/// A multiple-importance-sampling weighting function for any number of techniques.
+pub trait MisWeight: Copy + Send + Sync {
+    /// The weight of technique `i` at a sample with `q[k] = n_k p_k(x)` and counts `n[k]`.
+    fn weight(&self, i: usize, q: &[f32], n: &[f32]) -> f32;
+}
+
+/// Shared handling of the degenerate cases: q[i] = 0 gives 0; infinite entries take the
+/// weight. Returns `Some(weight)` if the case is decided.
+#[inline]
+fn degenerate(i: usize, q: &[f32]) -> Option<f32> {
+    if !(q[i] > 0.0) {
+        return Some(0.0);
+    }
+    if q.iter().any(|x| x.is_infinite()) {
+        let infinite = q.iter().filter(|x| x.is_infinite()).count() as f32;
+        return Some(if q[i].is_infinite() {
+            1.0 / infinite
+        } else {
+            0.0
+        });
+    }
+    None
+}
+
+/// `wᵢ = nᵢ / Σ nₖ` over the techniques that can produce x (`q[k] > 0`): the arithmetic mean
+/// of the techniques' estimates, the lecture's "very bad combination" — it keeps the variance
+/// of the worse technique wherever one fails.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ArithmeticMean;
+
+impl MisWeight for ArithmeticMean {
+    #[inline]
+    fn weight(&self, i: usize, q: &[f32], n: &[f32]) -> f32 {
+        if let Some(w) = degenerate(i, q) {
+            return w;
+        }
+        let total: f32 = q
+            .iter()
+            .zip(n)
+            .filter(|(q, _)| **q > 0.0)
+            .map(|(_, n)| *n)
+            .sum();
+        n[i] / total
+    }
+}
+
+/// The balance heuristic `wᵢ = qᵢ / Σ qₖ` (Veach & Guibas 1995, eq. 10): no other weight has
+/// variance lower by more than `(1/min nᵢ − 1/Σ nᵢ) μ²` (Veach 1997, theorem 9.2).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Balance;
+
+impl MisWeight for Balance {
+    #[inline]
+    fn weight(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
+        if let Some(w) = degenerate(i, q) {
+            return w;
+        }
+        q[i] / q.iter().sum::<f32>()
+    }
+}
+
+/// The power heuristic `wᵢ = qᵢ^β / Σ qₖ^β` (Veach 1997, eq. 9.13; β = 2 is Veach's choice).
+/// Evaluated relative to max q so that qᵢ^β cannot overflow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Power {
+    /// The exponent β > 0 (β = 1 is the balance heuristic, β → ∞ the maximum heuristic).
+    pub beta: f32,
+}
+
+impl Default for Power {
+    fn default() -> Self {
+        Power { beta: 2.0 }
+    }
+}
+
+impl MisWeight for Power {
+    #[inline]
+    fn weight(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
+        if let Some(w) = degenerate(i, q) {
+            return w;
+        }
+        let max = q.iter().fold(0.0f32, |m, &x| m.max(x));
+        let pow = |x: f32| {
+            if x > 0.0 {
+                (x / max).powf(self.beta)
+            } else {
+                0.0
+            }
+        };
+        if self.beta == 2.0 {
+            let sq = |x: f32| {
+                let r = x / max;
+                r * r
+            };
+            return sq(q[i]) / q.iter().map(|&x| sq(x)).sum::<f32>();
+        }
+        pow(q[i]) / q.iter().map(|&x| pow(x)).sum::<f32>()
+    }
+}
+
+/// The maximum heuristic: wᵢ = 1 for the technique with the largest qᵢ, 0 for the others
+/// (Veach 1997, eq. 9.11); ties share the weight equally so that Σ wᵢ = 1 holds exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Maximum;
+
+impl MisWeight for Maximum {
+    #[inline]
+    fn weight(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
+        if let Some(w) = degenerate(i, q) {
+            return w;
+        }
+        let max = q.iter().fold(0.0f32, |m, &x| m.max(x));
+        if q[i] < max {
+            return 0.0;
+        }
+        1.0 / q.iter().filter(|&&x| x == max).count() as f32
+    }
+}
+
+/// The cutoff heuristic: techniques with `qₖ < α max q` get weight 0, the rest share by the
+/// balance heuristic, `wᵢ = qᵢ / Σ_{qₖ ≥ α max q} qₖ` (Veach 1997, eq. 9.12). α ∈ [0, 1]:
+/// α = 0 is the balance heuristic, α = 1 the maximum heuristic.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cutoff {
+    /// The cutoff α ∈ [0, 1] (Veach suggests 0.1).
+    pub alpha: f32,
+}
+
+impl Default for Cutoff {
+    fn default() -> Self {
+        Cutoff { alpha: 0.1 }
+    }
+}
+
+impl MisWeight for Cutoff {
+    #[inline]
+    fn weight(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
+        if let Some(w) = degenerate(i, q) {
+            return w;
+        }
+        let max = q.iter().fold(0.0f32, |m, &x| m.max(x));
+        let threshold = self.alpha.clamp(0.0, 1.0) * max;
+        if q[i] < threshold {
+            return 0.0;
+        }
+        q[i] / q.iter().filter(|&&x| x >= threshold).sum::<f32>()
+    }
+}
+
+/// A weight chosen at run time (for the command line), dispatched by `match` — the estimator
+/// itself stays generic over [`MisWeight`] and is monomorphised for each concrete weight.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WeightKind {
+    /// [`ArithmeticMean`].
+    Mean,
+    /// [`Balance`].
+    Balance,
+    /// [`Power`].
+    Power(f32),
+    /// [`Maximum`].
+    Maximum,
+    /// [`Cutoff`].
+    Cutoff(f32),
+}
+
+impl std::str::FromStr for WeightKind {
+    type Err = String;
+
+    /// Parses `mean`, `balance`, `power`, `power:BETA`, `max`, `cutoff`, `cutoff:ALPHA`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (name, arg) = match s.split_once(':') {
+            Some((n, a)) => (n, Some(a)),
+            None => (s, None),
+        };
+        let num = |default: f32| -> Result<f32, String> {
+            match arg {
+                None => Ok(default),
+                Some(a) => a
+                    .parse::<f32>()
+                    .ok()
+                    .filter(|x| x.is_finite() && *x >= 0.0)
+                    .ok_or_else(|| format!("'{a}' is not a non-negative number in '{s}'")),
+            }
+        };
+        match name {
+            "mean" if arg.is_none() => Ok(WeightKind::Mean),
+            "balance" if arg.is_none() => Ok(WeightKind::Balance),
+            "max" | "maximum" if arg.is_none() => Ok(WeightKind::Maximum),
+            "power" => {
+                let beta = num(2.0)?;
+                if beta > 0.0 {
+                    Ok(WeightKind::Power(beta))
+                } else {
+                    Err("power needs beta > 0".into())
+                }
+            }
+            "cutoff" => {
+                let alpha = num(0.1)?;
+                if alpha <= 1.0 {
+                    Ok(WeightKind::Cutoff(alpha))
+                } else {
+                    Err("cutoff needs alpha in [0, 1]".into())
+                }
+            }
+            _ => Err(format!(
+                "unknown MIS weight '{s}' (expected balance, power[:BETA], max, cutoff[:ALPHA] or mean)"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for WeightKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            WeightKind::Mean => write!(f, "mean"),
+            WeightKind::Balance => write!(f, "balance"),
+            WeightKind::Power(b) => write!(f, "power:{b}"),
+            WeightKind::Maximum => write!(f, "max"),
+            WeightKind::Cutoff(a) => write!(f, "cutoff:{a}"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use veach_sampling::Pcg32;
+
+    fn check_partition_of_unity<W: MisWeight>(w: W, name: &str) {
+        let mut rng = Pcg32::new(77, 1);
+        let special = [0.0f32, f32::INFINITY, 1e-30, 1e30, f32::MIN_POSITIVE];
+        for trial in 0..20_000 {
+            let k = 1 + (rng.next_u32() % 4) as usize;
+            let mut q: Vec<f32> = (0..k)
+                .map(|_| {
+                    let r = rng.next_u32() % 8;
+                    if (r as usize) < special.len() {
+                        special[r as usize]
+                    } else {
+                        rng.next_f32() * 100.0
+                    }
+                })
+                .collect();
+            if q.iter().all(|x| !(*x > 0.0)) {
+                q[0] = rng.next_f32() + 1e-3;
+            }
+            let n: Vec<f32> = (0..k).map(|_| 1.0 + (rng.next_u32() % 4) as f32).collect();
+            let ws: Vec<f32> = (0..k).map(|i| w.weight(i, &q, &n)).collect();
+            let sum: f32 = ws.iter().sum();
+            assert!(
+                (sum - 1.0).abs() < 1e-5,
+                "{name} trial {trial}: q {q:?} n {n:?} w {ws:?}"
+            );
+            for (i, wi) in ws.iter().enumerate() {
+                assert!(
+                    wi.is_finite() && (0.0..=1.0 + 1e-6).contains(wi),
+                    "{name}: w {ws:?} for q {q:?}"
+                );
+                if q[i] == 0.0 {
+                    assert_eq!(
+                        *wi, 0.0,
+                        "{name}: a technique that cannot produce x got weight"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_weight_is_a_partition_of_unity() {
+        check_partition_of_unity(ArithmeticMean, "mean");
+        check_partition_of_unity(Balance, "balance");
+        check_partition_of_unity(Power::default(), "power 2");
+        check_partition_of_unity(Power { beta: 3.5 }, "power 3.5");
+        check_partition_of_unity(Maximum, "max");
+        check_partition_of_unity(Cutoff::default(), "cutoff 0.1");
+        check_partition_of_unity(Cutoff { alpha: 1.0 }, "cutoff 1");
+    }
+
+    #[test]
+    fn closed_form_values() {
+        let q = [1.0, 3.0];
+        let n = [1.0, 1.0];
+        assert_eq!(Balance.weight(0, &q, &n), 0.25);
+        assert_eq!(Power::default().weight(0, &q, &n), 0.1);
+        assert_eq!(Maximum.weight(1, &q, &n), 1.0);
+        assert_eq!(Cutoff { alpha: 0.5 }.weight(0, &q, &n), 0.0);
+        assert_eq!(Cutoff { alpha: 0.2 }.weight(0, &q, &n), 0.25);
+        assert_eq!(ArithmeticMean.weight(0, &q, &[3.0, 1.0]), 0.75);
+        assert_eq!("power:3".parse::<WeightKind>(), Ok(WeightKind::Power(3.0)));
+        assert!("power:-1".parse::<WeightKind>().is_err());
+        assert!("bogus".parse::<WeightKind>().is_err());
+    }
+}
