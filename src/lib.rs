@@ -1,8 +1,14 @@
 //! # veach
 //!
 //! A CPU renderer built around one idea: multiple importance sampling (Veach & Guibas 1995)
-//! for direct illumination. This facade re-exports the member crates so that a user can depend
-//! on `veach` alone.
+//! for direct illumination. This facade re-exports the member crates, so that a user can depend
+//! on `veach` alone, and holds the image input/output of the `veach` command line.
 
+pub mod image_io;
 
+pub use veach_accel as accel;
+pub use veach_bsdf as bsdf;
+pub use veach_integrator as integrator;
+pub use veach_lights as lights;
 pub use veach_sampling as sampling;
+pub use veach_scene as scene;

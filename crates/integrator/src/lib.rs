@@ -18,6 +18,7 @@ mod estimator;
 mod film;
 mod render;
 mod scene;
+mod traced;
 mod weight;
 
 pub use camera::PinholeCamera;
@@ -25,4 +26,5 @@ pub use estimator::{BSDF, DirectEstimate, DirectLighting, LIGHT, OneSampleMis, S
 pub use film::{Film, PixelStats};
 pub use render::{DirectEstimator, Progress, RenderSettings, Strategy, render, render_strategy};
 pub use scene::{DirectScene, SurfaceHit, SurfaceMaterial};
+pub use traced::{NoLightError, TracedScene};
 pub use weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};

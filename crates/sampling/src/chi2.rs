@@ -97,6 +97,7 @@ pub fn adaptive_simpson(
     eps: f64,
     max_depth: u32,
 ) -> f64 {
+    #[allow(clippy::too_many_arguments)] // the recursion carries its three samples and estimate
     fn rec(
         f: &mut dyn FnMut(f64) -> f64,
         a: f64,

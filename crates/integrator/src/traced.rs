@@ -1,0 +1,158 @@
+//! A `veach-scene` scene with its BVH: the [`DirectScene`] that `veach render` traces.
+
+use crate::scene::{DirectScene, SurfaceHit, SurfaceMaterial};
+use glam::{Vec2, Vec3};
+use std::time::{Duration, Instant};
+use veach_accel::{Bvh, Ray};
+use veach_lights::{Light, LightSampler};
+use veach_scene::{Scene, Sphere};
+
+/// A loaded scene, its triangles in an obvhs CWBVH, its analytic spheres tested one by one
+/// (scenes have a handful), and power-proportional light selection.
+pub struct TracedScene {
+    /// The scene.
+    pub scene: Scene,
+    /// The BVH over `scene.triangles` (hit indices are in the scene's order).
+    pub bvh: Bvh,
+    sampler: LightSampler,
+    environment: Option<u32>,
+    /// Wall time of the BVH build.
+    pub build_time: Duration,
+}
+
+/// Why a scene cannot be traced.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NoLightError;
+
+impl std::fmt::Display for NoLightError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "the scene has no light with positive power")
+    }
+}
+
+impl std::error::Error for NoLightError {}
+
+impl TracedScene {
+    /// Builds the BVH and the light sampler. Fails only if no light has positive power.
+    pub fn new(scene: Scene) -> Result<Self, NoLightError> {
+        let start = Instant::now();
+        let bvh = Bvh::build(&scene.triangles);
+        let build_time = start.elapsed();
+        let sampler = LightSampler::power(&scene.lights).ok_or(NoLightError)?;
+        let environment = scene
+            .lights
+            .iter()
+            .position(|l| matches!(l, Light::Environment(_)))
+            .map(|i| i as u32);
+        Ok(TracedScene {
+            scene,
+            bvh,
+            sampler,
+            environment,
+            build_time,
+        })
+    }
+
+    fn triangle_count(&self) -> u32 {
+        self.scene.triangles.len() as u32
+    }
+}
+
+/// Ray–sphere intersection with the numerically careful quadratic of Haines et al., "Precision
+/// Improvements for Ray/Sphere Intersection" (Ray Tracing Gems, ch. 7): the distance from the
+/// centre to the ray is computed directly instead of through b² − 4ac.
+#[inline]
+fn hit_sphere(s: &Sphere, o: Vec3, d: Vec3) -> Option<f32> {
+    let f = o - s.center;
+    let b = -f.dot(d);
+    let c = f.length_squared() - s.radius * s.radius;
+    let l = f + b * d;
+    let disc = s.radius * s.radius - l.length_squared();
+    if disc < 0.0 {
+        return None;
+    }
+    let q = b + b.signum() * disc.sqrt();
+    if q == 0.0 {
+        return None;
+    }
+    let (t0, t1) = (c / q, q);
+    let (t0, t1) = if t0 > t1 { (t1, t0) } else { (t0, t1) };
+    if t0 > 0.0 {
+        Some(t0)
+    } else if t1 > 0.0 {
+        Some(t1)
+    } else {
+        None
+    }
+}
+
+impl DirectScene for TracedScene {
+    fn intersect(&self, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
+        let mut best = self.bvh.intersect(&Ray::infinite(origin, dir)).map(|h| {
+            let tri = &self.scene.triangles[h.prim as usize];
+            let b = Vec2::new(h.b1, h.b2);
+            SurfaceHit {
+                t: h.t,
+                p: h.point(tri),
+                ng: (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or_zero(),
+                light: self.scene.triangle_info[h.prim as usize].light,
+                primitive: h.prim,
+                uv: b,
+            }
+        });
+        for (i, s) in self.scene.spheres.iter().enumerate() {
+            if let Some(t) = hit_sphere(s, origin, dir) {
+                if best.is_none_or(|b| t < b.t) {
+                    let n = (origin + t * dir - s.center).normalize_or_zero();
+                    best = Some(SurfaceHit {
+                        t,
+                        p: s.center + n * s.radius,
+                        ng: n,
+                        light: s.light,
+                        primitive: self.triangle_count() + i as u32,
+                        uv: Vec2::ZERO,
+                    });
+                }
+            }
+        }
+        best
+    }
+
+    fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+        self.scene
+            .spheres
+            .iter()
+            .any(|s| hit_sphere(s, origin, dir).is_some_and(|t| t < t_max))
+            || self.bvh.occluded(origin, dir, t_max)
+    }
+
+    fn lights(&self) -> &[Light] {
+        &self.scene.lights
+    }
+
+    fn light_sampler(&self) -> &LightSampler {
+        &self.sampler
+    }
+
+    fn environment(&self) -> Option<u32> {
+        self.environment
+    }
+
+    fn surface(&self, hit: &SurfaceHit) -> SurfaceMaterial {
+        let n_tri = self.triangle_count();
+        if hit.primitive < n_tri {
+            let i = hit.primitive as usize;
+            SurfaceMaterial {
+                bsdf: self.scene.triangle_bsdf(i, hit.uv),
+                ns: self.scene.triangle_info[i].normal_at(hit.uv),
+            }
+        } else {
+            let s = &self.scene.spheres[(hit.primitive - n_tri) as usize];
+            let bsdf = match self.scene.materials.get(s.material as usize) {
+                Some(m) => m.bsdf_at(&self.scene.textures, [Vec2::ZERO; 2]),
+                None => veach_bsdf::Lambert::new(Vec3::splat(0.5)).into(),
+            };
+            SurfaceMaterial { bsdf, ns: hit.ng }
+        }
+    }
+}

@@ -1,0 +1,370 @@
+//! The `veach` command line: `render`, `info`, `compare`.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use veach::image_io;
+use veach_integrator::{
+    BSDF, LIGHT, PinholeCamera, RenderSettings, Strategy, TracedScene, WeightKind, render_strategy,
+};
+use veach_scene::{LoadOptions, TriangleSampling};
+
+/// veach: direct illumination by multiple importance sampling (Veach & Guibas 1995).
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (.gltf, .glb, .obj or .toml) to EXR and/or PNG.
+    Render(RenderArgs),
+    /// Print what a scene holds, and its load and BVH build times.
+    Info {
+        /// The scene file.
+        scene: PathBuf,
+        /// Add a constant sky of this radiance (e.g. 1 or 0.5,0.6,0.8).
+        #[arg(long, value_parser = parse_rgb)]
+        sky: Option<Vec3>,
+    },
+    /// Compare an image against a reference: MSE, relMSE, mean absolute relative error, max.
+    Compare {
+        /// The image under test (EXR).
+        a: PathBuf,
+        /// The reference (EXR).
+        b: PathBuf,
+        /// Print JSON instead of `name: value` lines.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// The scene file.
+    scene: PathBuf,
+    /// Linear float EXR output.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// sRGB 8-bit PNG output (tone map: 2^exposure, clamp, sRGB).
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Exposure (stops) for the PNG.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    exposure: f32,
+    /// Samples per pixel.
+    #[arg(long, default_value_t = 64)]
+    spp: u32,
+    /// Stop after the first whole pass past this many seconds.
+    #[arg(long)]
+    time: Option<f64>,
+    /// Light samples per shading point (n_L); 0 is pure BSDF sampling.
+    #[arg(long, default_value_t = 1)]
+    light_samples: u32,
+    /// BSDF samples per shading point (n_B); 0 is pure light sampling.
+    #[arg(long, default_value_t = 1)]
+    bsdf_samples: u32,
+    /// MIS weight: balance, power, power:BETA, max, cutoff, cutoff:ALPHA, mean.
+    #[arg(long, default_value = "balance")]
+    mis: WeightKind,
+    /// One-sample MIS: choose light sampling with probability n_L/(n_L+n_B) per sample.
+    #[arg(long)]
+    one_sample: bool,
+    /// Image width.
+    #[arg(long, default_value_t = 320)]
+    width: u32,
+    /// Image height (default: from the camera's aspect, else 240).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Which of the scene's cameras.
+    #[arg(long, default_value_t = 0)]
+    camera: usize,
+    /// Seed of the random streams.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Extra EXR layers: techniques (weighted and unweighted per technique), variance.
+    #[arg(long, value_delimiter = ',')]
+    aov: Vec<Aov>,
+    /// Add a constant sky of this radiance (e.g. 1 or 0.5,0.6,0.8).
+    #[arg(long, value_parser = parse_rgb)]
+    sky: Option<Vec3>,
+    /// How emissive triangles are sampled: solid-angle (spherical triangles) or area.
+    #[arg(long, default_value = "solid-angle")]
+    triangle_sampling: TriangleSamplingArg,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Aov {
+    Techniques,
+    Variance,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum TriangleSamplingArg {
+    SolidAngle,
+    Area,
+}
+
+fn parse_rgb(s: &str) -> Result<Vec3, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("'{s}': {e}"))?;
+    let c = match v.as_slice() {
+        [x] => Vec3::splat(*x),
+        [r, g, b] => Vec3::new(*r, *g, *b),
+        _ => return Err(format!("'{s}': expected one value or R,G,B")),
+    };
+    if c.is_finite() && c.min_element() >= 0.0 {
+        Ok(c)
+    } else {
+        Err(format!("'{s}': radiance must be finite and non-negative"))
+    }
+}
+
+fn load(
+    scene: &Path,
+    sky: Option<Vec3>,
+    sampling: TriangleSampling,
+    aspect: f32,
+) -> Result<(TracedScene, Duration)> {
+    if !scene.exists() {
+        bail!("{}: no such file", scene.display());
+    }
+    let options = LoadOptions {
+        sky,
+        triangle_sampling: sampling,
+        default_aspect: aspect,
+    };
+    let start = Instant::now();
+    let loaded = veach_scene::load(scene, &options)?;
+    let load_time = start.elapsed();
+    for w in &loaded.stats.warnings {
+        eprintln!("veach: warning: {w}");
+    }
+    let traced = TracedScene::new(loaded).with_context(|| format!("{}", scene.display()))?;
+    Ok((traced, load_time))
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    if let Some(t) = args.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t.max(1))
+            .build_global()
+            .context("cannot set the thread count")?;
+    }
+    let sampling = match args.triangle_sampling {
+        TriangleSamplingArg::SolidAngle => TriangleSampling::SolidAngle,
+        TriangleSamplingArg::Area => TriangleSampling::Area,
+    };
+    let default_aspect = args.width as f32 / args.height.unwrap_or(240) as f32;
+    let (traced, load_time) = load(&args.scene, args.sky, sampling, default_aspect)?;
+    let cameras = &traced.scene.cameras;
+    let Some(cam) = cameras.get(args.camera) else {
+        bail!(
+            "{}: camera {} does not exist (the scene has {})",
+            args.scene.display(),
+            args.camera,
+            cameras.len()
+        );
+    };
+    let width = args.width.max(1);
+    let height = args.height.unwrap_or_else(|| match cam.aspect {
+        Some(a) => ((width as f32 / a).round() as u32).max(1),
+        None => 240,
+    });
+    let camera =
+        PinholeCamera::new(cam.position, cam.forward, cam.up, cam.yfov).with_context(|| {
+            format!(
+                "{}: camera {} is degenerate",
+                args.scene.display(),
+                args.camera
+            )
+        })?;
+    if args.light_samples == 0 && args.bsdf_samples == 0 {
+        bail!("--light-samples and --bsdf-samples cannot both be 0");
+    }
+    let strategy = if args.one_sample {
+        let c = args.light_samples as f32 / (args.light_samples + args.bsdf_samples) as f32;
+        Strategy::OneSample {
+            weight: args.mis,
+            light_probability: c,
+        }
+    } else {
+        Strategy::Multi {
+            weight: args.mis,
+            light_samples: args.light_samples,
+            bsdf_samples: args.bsdf_samples,
+        }
+    };
+    let outputs: Vec<PathBuf> = args.output.iter().chain(args.png.iter()).cloned().collect();
+    let exr_path = match (&args.output, &args.png) {
+        (None, None) => Some(PathBuf::from(format!(
+            "{}.exr",
+            args.scene
+                .file_stem()
+                .map(|s| s.to_string_lossy())
+                .unwrap_or_default()
+        ))),
+        (o, _) => o.clone(),
+    };
+    for p in outputs.iter().chain(exr_path.iter()) {
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            bail!(
+                "{}: cannot write: folder {} does not exist",
+                p.display(),
+                dir.display()
+            );
+        }
+    }
+
+    static CANCEL: AtomicBool = AtomicBool::new(false);
+    let _ = ctrlc::set_handler(|| {
+        if CANCEL.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!(
+            "\nveach: interrupted: finishing the current pass and writing what was rendered (Ctrl-C again to abort)"
+        );
+    });
+
+    let settings = RenderSettings {
+        width,
+        height,
+        spp: if args.time.is_some() && args.spp == 64 {
+            u32::MAX
+        } else {
+            args.spp.max(1)
+        },
+        time_limit: args.time.map(Duration::from_secs_f64),
+        seed: args.seed,
+        pass_spp: 1,
+    };
+    let total = width as u64 * height as u64 * settings.spp.min(1 << 20) as u64;
+    let bar = if args.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let bar = indicatif::ProgressBar::new(if args.time.is_some() { 0 } else { total });
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {percent:>3}% {elapsed_precise} eta {eta} {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    };
+    let start = Instant::now();
+    let film = render_strategy(&traced, &camera, strategy, &settings, Some(&CANCEL), &|p| {
+        bar.set_position(p.samples_done);
+        let secs = p.elapsed.as_secs_f64().max(1e-9);
+        bar.set_message(format!(
+            "{:.2} M samples/s",
+            p.samples_done as f64 / secs / 1e6
+        ));
+    });
+    let seconds = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+
+    let (w, h) = (film.width as usize, film.height as usize);
+    let mean = film.mean();
+    if let Some(p) = &exr_path {
+        let mut layers: Vec<(&str, Vec<Vec3>)> = Vec::new();
+        if args.aov.contains(&Aov::Techniques) {
+            layers.push(("light", film.technique(LIGHT, true)));
+            layers.push(("bsdf", film.technique(BSDF, true)));
+            layers.push(("light_unweighted", film.technique(LIGHT, false)));
+            layers.push(("bsdf_unweighted", film.technique(BSDF, false)));
+        }
+        if args.aov.contains(&Aov::Variance) {
+            layers.push(("variance", film.variance_of_mean()));
+        }
+        image_io::write_exr(p, w, h, &mean, &layers, film.spp)?;
+    }
+    if let Some(p) = &args.png {
+        image_io::write_png(p, w, h, &mean, args.exposure)?;
+    }
+    let samples = film.spp as f64 * (w * h) as f64;
+    let rays_per_sample = 1.0
+        + match strategy {
+            Strategy::Multi {
+                light_samples,
+                bsdf_samples,
+                ..
+            } => (light_samples + bsdf_samples) as f64,
+            Strategy::OneSample { .. } => 1.0,
+        };
+    eprintln!(
+        "veach: {} {}x{} {} spp in {:.2} s (load {:.2} s, bvh {:.3} s): {:.2} M samples/s, ≤ {:.2} M rays/s, {} non-finite samples discarded",
+        args.scene.display(),
+        w,
+        h,
+        film.spp,
+        seconds,
+        load_time.as_secs_f64(),
+        traced.build_time.as_secs_f64(),
+        samples / seconds / 1e6,
+        samples * rays_per_sample / seconds / 1e6,
+        film.nonfinite()
+    );
+    Ok(())
+}
+
+fn info(scene: PathBuf, sky: Option<Vec3>) -> Result<()> {
+    let (traced, load_time) = load(&scene, sky, TriangleSampling::SolidAngle, 4.0 / 3.0)?;
+    println!("{}", traced.scene.summary());
+    println!("load time: {:.3} s", load_time.as_secs_f64());
+    println!("bvh build time: {:.3} s", traced.build_time.as_secs_f64());
+    Ok(())
+}
+
+fn compare(a: PathBuf, b: PathBuf, json: bool) -> Result<()> {
+    let ia = image_io::read_exr(&a)?;
+    let ib = image_io::read_exr(&b)?;
+    let c = image_io::compare(&ia, &ib)
+        .with_context(|| format!("{} vs {}", a.display(), b.display()))?;
+    if json {
+        println!(
+            "{{\"mse\": {:e}, \"rel_mse\": {:e}, \"mean_abs_rel\": {:e}, \"max_abs_diff\": {:e}}}",
+            c.mse, c.rel_mse, c.mean_abs_rel, c.max_abs_diff
+        );
+    } else {
+        println!(
+            "mse: {:e}\nrel_mse: {:e}\nmean_abs_rel: {:e}\nmax_abs_diff: {:e}",
+            c.mse, c.rel_mse, c.mean_abs_rel, c.max_abs_diff
+        );
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => render(args),
+        Command::Info { scene, sky } => info(scene, sky),
+        Command::Compare { a, b, json } => compare(a, b, json),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("veach: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
