@@ -12,3 +12,8 @@ pub use veach_integrator as integrator;
 pub use veach_lights as lights;
 pub use veach_sampling as sampling;
 pub use veach_scene as scene;
+
+/// The README's examples, compiled and run as doc tests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

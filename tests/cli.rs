@@ -1,0 +1,139 @@
+//! The `veach` command line, end to end.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn veach() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_veach"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn asset(path: &str) -> String {
+    format!("{}/assets/{path}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn render_writes_a_readable_exr_and_png() {
+    let dir = scratch("cli-render");
+    let (exr, png) = (dir.join("out.exr"), dir.join("out.png"));
+    let out = veach()
+        .args([
+            "render",
+            &asset("veach-mis/scene.toml"),
+            "--width",
+            "32",
+            "--height",
+            "18",
+            "--spp",
+            "2",
+            "-q",
+        ])
+        .args(["--aov", "techniques,variance", "-o"])
+        .arg(&exr)
+        .arg("--png")
+        .arg(&png)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("0 non-finite"), "{stderr}");
+    let img = veach::image_io::read_exr(&exr).unwrap();
+    assert_eq!((img.width, img.height), (32, 18));
+    assert!(img.pixels.iter().all(|p| p.is_finite()));
+    assert!(
+        img.pixels.iter().any(|p| p.max_element() > 0.0),
+        "a black image"
+    );
+    let png = image::open(&png).unwrap();
+    assert_eq!((png.width(), png.height()), (32, 18));
+    // No temporary files are left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+
+    // compare: an image against itself is exact.
+    let cmp = veach().arg("compare").arg(&exr).arg(&exr).output().unwrap();
+    let text = String::from_utf8_lossy(&cmp.stdout);
+    assert!(
+        cmp.status.success(),
+        "{}",
+        String::from_utf8_lossy(&cmp.stderr)
+    );
+    assert!(text.contains("rel_mse: 0e0"), "{text}");
+}
+
+#[test]
+fn bad_input_is_one_clear_line_and_a_failure() {
+    let dir = scratch("cli-bad");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[camera]\neye = [0, 0, 1]\nbogus_key = 3\n").unwrap();
+    let missing = dir.join("missing.gltf");
+    for (scene, needle) in [(&missing, "missing.gltf"), (&bad, "bad.toml")] {
+        let out = veach()
+            .arg("render")
+            .arg(scene)
+            .arg("-o")
+            .arg(dir.join("x.exr"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success());
+        assert!(
+            stderr.contains(needle) && stderr.contains("error"),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!dir.join("x.exr").exists());
+    }
+    let out = veach()
+        .args([
+            "render",
+            &asset("veach-mis/scene.toml"),
+            "-o",
+            "/nonexistent-dir/x.exr",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent-dir"));
+}
+
+#[test]
+fn compare_refuses_images_of_different_size() {
+    let dir = scratch("cli-compare");
+    let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
+    for (p, w) in [(&a, "8"), (&b, "9")] {
+        let out = veach()
+            .args([
+                "render",
+                &asset("veach-mis/scene.toml"),
+                "--width",
+                w,
+                "--height",
+                "4",
+                "--spp",
+                "1",
+                "-q",
+                "-o",
+            ])
+            .arg(p)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let out = veach().arg("compare").arg(&a).arg(&b).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("differ in size"));
+}
