@@ -182,6 +182,47 @@ fn light_sample<S: DirectScene>(
     }
 }
 
+/// One BSDF-technique sample: `(f cos Le / p_B, p_L, p_B)` with p_L the light technique's
+/// density for the same direction, or `None` when the ray finds no emission.
+#[inline]
+fn bsdf_sample<S: DirectScene>(
+    scene: &S,
+    sc: &ShadingContext,
+    wo_local: Vec3,
+    rng: &mut Pcg32,
+) -> Option<(Vec3, f32, f32)> {
+    let uc = rng.next_f32();
+    let u = rng.next_2d();
+    let bs = sc.bsdf.sample(wo_local, uc, u)?;
+    let wi = sc.frame.to_world(bs.wi);
+    if wi.dot(sc.ng) <= 0.0 {
+        return None;
+    }
+    let (le, p_l) = emitter_along(scene, sc, wi);
+    if le == Vec3::ZERO {
+        return None;
+    }
+    Some((bs.weight * le, p_l, bs.pdf.value()))
+}
+
+/// The light technique's MIS weight for a light sample of density `p_l` (∞ for a delta light:
+/// weight 1, no other technique can produce it), with `n` the counts or probabilities.
+#[inline]
+fn light_weight<W: MisWeight>(
+    weight: &W,
+    sc: &ShadingContext,
+    wo_local: Vec3,
+    wi: Vec3,
+    p_l: f32,
+    n: &[f32; 2],
+) -> f32 {
+    if p_l.is_infinite() {
+        return 1.0;
+    }
+    let p_b = sc.bsdf.pdf(wo_local, sc.frame.to_local(wi)).value();
+    weight.weight(LIGHT, &[n[0] * p_l, n[1] * p_b], n)
+}
+
 impl<W: MisWeight> DirectLighting<W> {
     /// Estimates the direct radiance reflected toward `sc.wo`, drawing its random numbers from
     /// `rng` (3 per light sample, 3 per BSDF sample).
@@ -202,34 +243,16 @@ impl<W: MisWeight> DirectLighting<W> {
             let Some((value, p_l, wi)) = light_sample(scene, sc, rng) else {
                 continue;
             };
-            let w = if p_l.is_infinite() {
-                1.0
-            } else {
-                let p_b = sc.bsdf.pdf(wo_local, sc.frame.to_local(wi)).value();
-                self.weight.weight(LIGHT, &[n[0] * p_l, n[1] * p_b], &n)
-            };
+            let w = light_weight(&self.weight, sc, wo_local, wi, p_l, &n);
             out.weighted[LIGHT] += value * (w / n[0]);
             out.unweighted[LIGHT] += value / n[0];
         }
 
         for _ in 0..self.bsdf_samples {
-            let uc = rng.next_f32();
-            let u = rng.next_2d();
-            let Some(bs) = sc.bsdf.sample(wo_local, uc, u) else {
+            let Some((value, p_l, p_b)) = bsdf_sample(scene, sc, wo_local, rng) else {
                 continue;
             };
-            let wi = sc.frame.to_world(bs.wi);
-            if wi.dot(sc.ng) <= 0.0 {
-                continue;
-            }
-            let (le, p_l) = emitter_along(scene, sc, wi);
-            if le == Vec3::ZERO {
-                continue;
-            }
-            let value = bs.weight * le;
-            let w = self
-                .weight
-                .weight(BSDF, &[n[0] * p_l, n[1] * bs.pdf.value()], &n);
+            let w = self.weight.weight(BSDF, &[n[0] * p_l, n[1] * p_b], &n);
             out.weighted[BSDF] += value * (w / n[1]);
             out.unweighted[BSDF] += value / n[1];
         }
@@ -270,32 +293,14 @@ impl<W: MisWeight> OneSampleMis<W> {
         let choose_light = rng.next_f32() < c[0];
         if choose_light {
             if let Some((value, p_l, wi)) = light_sample(scene, sc, rng) {
-                let w = if p_l.is_infinite() {
-                    1.0
-                } else {
-                    let p_b = sc.bsdf.pdf(wo_local, sc.frame.to_local(wi)).value();
-                    self.weight.weight(LIGHT, &[c[0] * p_l, c[1] * p_b], &c)
-                };
+                let w = light_weight(&self.weight, sc, wo_local, wi, p_l, &c);
                 out.weighted[LIGHT] = value * (w / c[0]);
                 out.unweighted[LIGHT] = value / c[0];
             }
-        } else {
-            let uc = rng.next_f32();
-            let u = rng.next_2d();
-            if let Some(bs) = sc.bsdf.sample(wo_local, uc, u) {
-                let wi = sc.frame.to_world(bs.wi);
-                if wi.dot(sc.ng) > 0.0 {
-                    let (le, p_l) = emitter_along(scene, sc, wi);
-                    if le != Vec3::ZERO {
-                        let value = bs.weight * le;
-                        let w = self
-                            .weight
-                            .weight(BSDF, &[c[0] * p_l, c[1] * bs.pdf.value()], &c);
-                        out.weighted[BSDF] = value * (w / c[1]);
-                        out.unweighted[BSDF] = value / c[1];
-                    }
-                }
-            }
+        } else if let Some((value, p_l, p_b)) = bsdf_sample(scene, sc, wo_local, rng) {
+            let w = self.weight.weight(BSDF, &[c[0] * p_l, c[1] * p_b], &c);
+            out.weighted[BSDF] = value * (w / c[1]);
+            out.unweighted[BSDF] = value / c[1];
         }
         out.radiance = out.weighted[LIGHT] + out.weighted[BSDF];
         out

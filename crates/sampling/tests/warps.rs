@@ -362,11 +362,9 @@ fn chi2_concentric_disk() {
     );
 }
 
-#[test]
-fn chi2_uniform_triangle() {
-    // Grid over (b1, b2) ∈ [0,1)²: interior cells have 2/k² of the mass, diagonal cells 1/k².
-    let k = 20usize;
-    let mut obs = vec![0f64; k * k];
+/// Expected counts of uniform barycentrics on a k × k grid over (b1, b2) ∈ [0,1)²: interior
+/// cells hold 2/k² of the mass, cells cut by the diagonal b1 + b2 = 1 half that, outer cells 0.
+fn triangle_grid_expectation(k: usize) -> Vec<f64> {
     let mut exp = vec![0f64; k * k];
     for i in 0..k {
         for j in 0..k {
@@ -378,6 +376,15 @@ fn chi2_uniform_triangle() {
                 };
         }
     }
+    exp
+}
+
+#[test]
+fn chi2_uniform_triangle() {
+    // Grid over (b1, b2) ∈ [0,1)²: interior cells have 2/k² of the mass, diagonal cells 1/k².
+    let k = 20usize;
+    let mut obs = vec![0f64; k * k];
+    let exp = triangle_grid_expectation(k);
     let mut rng = Pcg32::new(16, 1);
     for _ in 0..SAMPLES {
         let b = sample_uniform_triangle(rng.next_2d());
@@ -403,17 +410,7 @@ fn negative_triangle_harness_rejects_sqrt_free_map() {
     // (u0, u1 (1−u0)) is a classic wrong "uniform" triangle map: it crowds the b2 = 0 corner.
     let k = 20usize;
     let mut obs = vec![0f64; k * k];
-    let mut exp = vec![0f64; k * k];
-    for i in 0..k {
-        for j in 0..k {
-            exp[i * k + j] = SAMPLES as f64
-                * match (i + j + 1).cmp(&k) {
-                    std::cmp::Ordering::Less => 2.0 / (k * k) as f64,
-                    std::cmp::Ordering::Equal => 1.0 / (k * k) as f64,
-                    std::cmp::Ordering::Greater => 0.0,
-                };
-        }
-    }
+    let exp = triangle_grid_expectation(k);
     let mut rng = Pcg32::new(17, 1);
     for _ in 0..SAMPLES {
         let u = rng.next_2d();
