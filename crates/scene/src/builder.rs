@@ -1,0 +1,349 @@
+//! The accumulator the loaders write into, and the step that turns it into a [`Scene`].
+
+use std::time::Instant;
+
+use glam::{Mat3, Mat4, Vec2, Vec3};
+use veach_lights::{ConstantEnvironment, DirectionalLight, Light, SphereLight, TriangleLight};
+
+use crate::{
+    Camera, LoadOptions, LoadStats, Material, Scene, SceneError, Sphere, Texture, TriangleInfo,
+};
+
+/// The most triangles a scene may have (about 13 GiB of triangle data): a bound on what a
+/// file can make the loader allocate.
+pub(crate) const MAX_TRIANGLES: usize = 1 << 27;
+
+/// An affine transform with what is needed to carry positions, normals and winding.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Xform {
+    /// Object to world.
+    pub m: Mat4,
+    /// Inverse transpose of the linear part (for normals).
+    pub normal: Mat3,
+    /// True if the linear part has a negative determinant (winding must be flipped so that
+    /// counter-clockwise stays the front face).
+    pub flips: bool,
+}
+
+impl Xform {
+    pub(crate) const IDENTITY: Xform = Xform {
+        m: Mat4::IDENTITY,
+        normal: Mat3::IDENTITY,
+        flips: false,
+    };
+
+    /// The transform `m` (its inverse-transpose is the zero matrix if `m` is singular, so
+    /// that normals fall back to the face normal).
+    pub(crate) fn new(m: Mat4) -> Self {
+        let lin = Mat3::from_mat4(m);
+        let det = lin.determinant();
+        let normal = if det != 0.0 && det.is_finite() {
+            lin.inverse().transpose()
+        } else {
+            Mat3::ZERO
+        };
+        Xform {
+            m,
+            normal,
+            flips: det < 0.0,
+        }
+    }
+
+    #[inline]
+    pub(crate) fn point(&self, p: Vec3) -> Vec3 {
+        self.m.transform_point3(p)
+    }
+
+    #[inline]
+    pub(crate) fn normal(&self, n: Vec3) -> Vec3 {
+        self.normal * n
+    }
+}
+
+/// One triangle as a loader hands it over, in object space.
+pub(crate) struct RawTriangle {
+    pub p: [Vec3; 3],
+    pub n: Option<[Vec3; 3]>,
+    pub uv: [[Vec2; 3]; 2],
+}
+
+/// What the loaders accumulate.
+pub(crate) struct Builder<'o> {
+    pub options: &'o LoadOptions,
+    pub triangles: Vec<[Vec3; 3]>,
+    pub info: Vec<TriangleInfo>,
+    /// Per triangle: emitted radiance and whether both faces emit.
+    pub emission: Vec<(Vec3, bool)>,
+    pub spheres: Vec<Sphere>,
+    /// Per sphere: emitted radiance.
+    pub sphere_emission: Vec<Vec3>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    /// Lights that need nothing from the rest of the scene (point, spot).
+    pub lights: Vec<Light>,
+    /// Directional lights (direction of travel, irradiance): they need the scene radius.
+    pub directional: Vec<(Vec3, Vec3)>,
+    /// Constant environments (radiance): they need the scene radius.
+    pub environments: Vec<Vec3>,
+    pub cameras: Vec<Camera>,
+    pub degenerate: usize,
+    pub skipped_primitives: usize,
+    pub warnings: Vec<String>,
+    default_material: Option<u32>,
+    emitter_material: Option<u32>,
+}
+
+impl<'o> Builder<'o> {
+    pub(crate) fn new(options: &'o LoadOptions) -> Self {
+        Builder {
+            options,
+            triangles: Vec::new(),
+            info: Vec::new(),
+            emission: Vec::new(),
+            spheres: Vec::new(),
+            sphere_emission: Vec::new(),
+            materials: Vec::new(),
+            textures: Vec::new(),
+            lights: Vec::new(),
+            directional: Vec::new(),
+            environments: Vec::new(),
+            cameras: Vec::new(),
+            degenerate: 0,
+            skipped_primitives: 0,
+            warnings: Vec::new(),
+            default_material: None,
+            emitter_material: None,
+        }
+    }
+
+    /// Records a warning (prefixed by the file it is about).
+    pub(crate) fn warn(&mut self, path: &str, message: impl AsRef<str>) {
+        let w = format!("{path}: {}", message.as_ref());
+        if !self.warnings.contains(&w) {
+            self.warnings.push(w);
+        }
+    }
+
+    pub(crate) fn add_material(&mut self, m: Material) -> u32 {
+        self.materials.push(m);
+        (self.materials.len() - 1) as u32
+    }
+
+    /// The shared grey Lambertian material.
+    pub(crate) fn default_material(&mut self) -> u32 {
+        if let Some(i) = self.default_material {
+            return i;
+        }
+        let i = self.add_material(Material::default_grey());
+        self.default_material = Some(i);
+        i
+    }
+
+    /// The shared black material of declared emitters.
+    pub(crate) fn emitter_material(&mut self) -> u32 {
+        if let Some(i) = self.emitter_material {
+            return i;
+        }
+        let i = self.add_material(Material::black_emitter());
+        self.emitter_material = Some(i);
+        i
+    }
+
+    /// An error unless `extra` more triangles fit under [`MAX_TRIANGLES`].
+    pub(crate) fn check_capacity(&self, path: &str, extra: usize) -> Result<(), SceneError> {
+        if self.triangles.len().saturating_add(extra) > MAX_TRIANGLES {
+            return Err(SceneError::invalid(
+                path,
+                format!("more than {MAX_TRIANGLES} triangles"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Transforms and adds a triangle; drops (and counts) it if it is degenerate or not
+    /// finite. Returns the index of the added triangle.
+    ///
+    /// Shading normals: the transformed file normals, normalised; any that are missing, zero
+    /// or not finite become the flat face normal. `emission` is cleaned (negative and
+    /// non-finite channels → 0).
+    pub(crate) fn push_triangle(
+        &mut self,
+        xf: &Xform,
+        t: &RawTriangle,
+        material: u32,
+        emission: Vec3,
+        two_sided: bool,
+    ) -> Option<usize> {
+        let mut p = t.p.map(|v| xf.point(v));
+        let mut n = t.n.map(|ns| ns.map(|v| xf.normal(v)));
+        let mut uv = t.uv;
+        if xf.flips {
+            p.swap(1, 2);
+            if let Some(ns) = n.as_mut() {
+                ns.swap(1, 2);
+            }
+            for set in uv.iter_mut() {
+                set.swap(1, 2);
+            }
+        }
+        let Some(face) = face_normal(&p) else {
+            self.degenerate += 1;
+            return None;
+        };
+        let normals = match n {
+            Some(ns) => ns.map(|v| match v.try_normalize() {
+                Some(u) => u,
+                None => face,
+            }),
+            None => [face; 3],
+        };
+        let uv = uv.map(|set| set.map(|c| if c.is_finite() { c } else { Vec2::ZERO }));
+        let clean = |x: f32| if x.is_finite() && x > 0.0 { x } else { 0.0 };
+        let emission = Vec3::new(clean(emission.x), clean(emission.y), clean(emission.z));
+        self.triangles.push(p);
+        self.info.push(TriangleInfo {
+            normals,
+            uvs: uv,
+            material,
+            light: None,
+        });
+        self.emission.push((emission, two_sided));
+        Some(self.triangles.len() - 1)
+    }
+
+    /// Adds an analytic sphere (dropped and counted if its centre or radius is not finite or
+    /// the radius not positive). Returns its index.
+    pub(crate) fn push_sphere(
+        &mut self,
+        center: Vec3,
+        radius: f32,
+        material: u32,
+        emission: Vec3,
+    ) -> Option<usize> {
+        if !(center.is_finite() && radius > 0.0 && radius.is_finite()) {
+            self.degenerate += 1;
+            return None;
+        }
+        self.spheres.push(Sphere {
+            center,
+            radius,
+            material,
+            light: None,
+        });
+        self.sphere_emission.push(emission);
+        Some(self.spheres.len() - 1)
+    }
+
+    /// Bounding box of the geometry; `None` for a scene without geometry.
+    fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for t in &self.triangles {
+            for v in t {
+                lo = lo.min(*v);
+                hi = hi.max(*v);
+            }
+        }
+        for s in &self.spheres {
+            lo = lo.min(s.center - Vec3::splat(s.radius));
+            hi = hi.max(s.center + Vec3::splat(s.radius));
+        }
+        (lo.cmple(hi).all() && lo.is_finite() && hi.is_finite()).then_some((lo, hi))
+    }
+
+    /// Builds the scene: creates the lights of emissive triangles and spheres and those that
+    /// need the scene's extent, frames a camera if there is none, and checks that something
+    /// lights the scene.
+    pub(crate) fn finish(mut self, path: &str, start: Instant) -> Result<Scene, SceneError> {
+        let bounds = self.bounds();
+        let scene_radius = bounds
+            .map(|(lo, hi)| 0.5 * (hi - lo).length())
+            .filter(|r| *r > 0.0 && r.is_finite())
+            .unwrap_or(1.0);
+        let mut lights = std::mem::take(&mut self.lights);
+        for (dir, e) in std::mem::take(&mut self.directional) {
+            lights.push(DirectionalLight::new(dir, e, scene_radius).into());
+        }
+        for l in std::mem::take(&mut self.environments) {
+            lights.push(ConstantEnvironment::new(l, scene_radius).into());
+        }
+        for (s, e) in self.spheres.iter_mut().zip(&self.sphere_emission) {
+            if let Some(l) = SphereLight::new(s.center, s.radius, *e) {
+                s.light = Some(lights.len() as u32);
+                lights.push(l.into());
+            }
+        }
+        let sampling = self.options.triangle_sampling;
+        for ((t, info), (e, two_sided)) in self
+            .triangles
+            .iter()
+            .zip(&mut self.info)
+            .zip(&self.emission)
+        {
+            if e.max_element() > 0.0 {
+                if let Some(l) = TriangleLight::new(*t, *e, *two_sided, sampling) {
+                    info.light = Some(lights.len() as u32);
+                    lights.push(l.into());
+                }
+            }
+        }
+        if lights.is_empty() && self.options.sky.is_none() {
+            return Err(SceneError::NoLight {
+                path: path.to_owned(),
+            });
+        }
+        if let Some(sky) = self.options.sky {
+            lights.push(ConstantEnvironment::new(sky, scene_radius).into());
+        }
+        let bounds = bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO));
+        if self.cameras.is_empty() {
+            self.cameras
+                .push(Camera::frame_bounds(bounds, self.options.default_aspect));
+        }
+        if self.degenerate > 0 {
+            let n = self.degenerate;
+            self.warn(
+                path,
+                format!("dropped {n} degenerate or non-finite primitive(s)"),
+            );
+        }
+        Ok(Scene {
+            triangles: self.triangles,
+            triangle_info: self.info,
+            spheres: self.spheres,
+            materials: self.materials,
+            textures: self.textures,
+            lights,
+            cameras: self.cameras,
+            bounds,
+            stats: LoadStats {
+                degenerate_triangles: self.degenerate,
+                skipped_primitives: self.skipped_primitives,
+                load_time: start.elapsed(),
+                warnings: self.warnings,
+            },
+        })
+    }
+}
+
+/// Unit normal `(v1 − v0) × (v2 − v0)` of a triangle; `None` if a vertex is not finite or the
+/// triangle is degenerate (twice its area at most 10⁻⁷ times its longest edge squared, i.e. the
+/// sine of its largest angle is below ~10⁻⁷, the resolution of f32).
+pub(crate) fn face_normal(p: &[Vec3; 3]) -> Option<Vec3> {
+    if !p.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let e1 = p[1] - p[0];
+    let e2 = p[2] - p[0];
+    let e3 = p[2] - p[1];
+    let c = e1.cross(e2);
+    let area2 = c.length();
+    let longest = e1
+        .length_squared()
+        .max(e2.length_squared())
+        .max(e3.length_squared());
+    if !(area2.is_finite() && longest.is_finite() && area2 > 1e-7 * longest && area2 > 0.0) {
+        return None;
+    }
+    c.try_normalize()
+}
