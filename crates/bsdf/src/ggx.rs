@@ -48,8 +48,9 @@ const MIN_LOBE_PROBABILITY: f32 = 0.1;
 /// as glTF defines it, does *not* conserve energy at grazing incidence for smooth surfaces:
 /// the diffuse term is weighted by `1 − F(ωo·ĥ)` per direction rather than by the specular
 /// lobe's directional albedo, so near ωo·n → 0 the sum of a white diffuse (≈ 0.9) and the
-/// strongly Fresnel-boosted specular lobe exceeds 1. Each of the two dielectric terms alone is
-/// bounded by 1.
+/// strongly Fresnel-boosted specular lobe exceeds 1 (measured for baseColor = 1: albedo 1.54 at
+/// roughness 0.1 and cos θo = 0.1, 1.11 at roughness 0.5, 0.99 at roughness 1; ≤ 1.0004 at
+/// normal incidence). Each of the two dielectric terms alone is bounded by 1.
 ///
 /// ## Sampling
 /// The specular lobe is sampled through visible normals ([`TrowbridgeReitz::sample_visible`],
@@ -66,7 +67,8 @@ const MIN_LOBE_PROBABILITY: f32 = 0.1;
 /// ```
 ///
 /// so each non-zero lobe is sampled with probability ≥ 0.1 (the estimate ignores roughness
-/// and shadowing, and would give 0 to a black metal's lobe at normal incidence).
+/// and shadowing, and at normal incidence it would give 0 to the specular lobe of a dielectric
+/// with specularColor = 0, whose f90 = specularFactor is still positive).
 /// [`GgxMetalRough::pdf`] is the mixture `P_s p_s + (1 − P_s) p_d`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GgxMetalRough {

@@ -141,74 +141,75 @@ fn every_strategy_converges_to_the_reference() {
     let reference = film(&with_point, &multi(Balance, 2, 2), 1024, 1);
     let reference_no_point = film(&without_point, &multi(Balance, 2, 2), 1024, 2);
 
-    let mut results = Vec::new();
-    results.push((
-        "light only",
-        worst_z(
-            &film(&with_point, &multi(Balance, 1, 0), 256, 10),
-            &reference,
-        ),
-    ));
-    // BSDF sampling cannot see the point light: it is compared on the scene without it.
-    results.push((
-        "bsdf only",
-        worst_z(
-            &film(&without_point, &multi(Balance, 0, 1), 2048, 11),
-            &reference_no_point,
-        ),
-    ));
-    // The arithmetic mean keeps half of BSDF sampling's heavy tail: it needs as many samples.
-    results.push((
-        "mean",
-        worst_z(
-            &film(&with_point, &multi(ArithmeticMean, 1, 1), 2048, 12),
-            &reference,
-        ),
-    ));
-    results.push((
-        "balance",
-        worst_z(
-            &film(&with_point, &multi(Balance, 1, 1), 256, 13),
-            &reference,
-        ),
-    ));
-    results.push((
-        "power",
-        worst_z(
-            &film(&with_point, &multi(Power::default(), 1, 1), 256, 14),
-            &reference,
-        ),
-    ));
-    results.push((
-        "max",
-        worst_z(
-            &film(&with_point, &multi(Maximum, 1, 1), 256, 15),
-            &reference,
-        ),
-    ));
-    results.push((
-        "cutoff",
-        worst_z(
-            &film(&with_point, &multi(Cutoff::default(), 1, 1), 256, 16),
-            &reference,
-        ),
-    ));
-    let one = OneSampleMis {
+    let one_balance = OneSampleMis {
         weight: Balance,
         light_probability: 0.5,
     };
-    results.push((
-        "one-sample balance",
-        worst_z(&film(&with_point, &one, 512, 17), &reference),
-    ));
-    let one = OneSampleMis {
+    let one_power = OneSampleMis {
         weight: Power::default(),
         light_probability: 0.3,
     };
-    results.push((
-        "one-sample power",
-        worst_z(&film(&with_point, &one, 512, 18), &reference),
-    ));
+    let results = vec![
+        (
+            "light only",
+            worst_z(
+                &film(&with_point, &multi(Balance, 1, 0), 256, 10),
+                &reference,
+            ),
+        ),
+        // BSDF sampling cannot see the point light: it is compared on the scene without it.
+        (
+            "bsdf only",
+            worst_z(
+                &film(&without_point, &multi(Balance, 0, 1), 2048, 11),
+                &reference_no_point,
+            ),
+        ),
+        // The arithmetic mean keeps half of BSDF sampling's heavy tail: it needs as many samples.
+        (
+            "mean",
+            worst_z(
+                &film(&with_point, &multi(ArithmeticMean, 1, 1), 2048, 12),
+                &reference,
+            ),
+        ),
+        (
+            "balance",
+            worst_z(
+                &film(&with_point, &multi(Balance, 1, 1), 256, 13),
+                &reference,
+            ),
+        ),
+        (
+            "power",
+            worst_z(
+                &film(&with_point, &multi(Power::default(), 1, 1), 256, 14),
+                &reference,
+            ),
+        ),
+        (
+            "max",
+            worst_z(
+                &film(&with_point, &multi(Maximum, 1, 1), 256, 15),
+                &reference,
+            ),
+        ),
+        (
+            "cutoff",
+            worst_z(
+                &film(&with_point, &multi(Cutoff::default(), 1, 1), 256, 16),
+                &reference,
+            ),
+        ),
+        (
+            "one-sample balance",
+            worst_z(&film(&with_point, &one_balance, 512, 17), &reference),
+        ),
+        (
+            "one-sample power",
+            worst_z(&film(&with_point, &one_power, 512, 18), &reference),
+        ),
+    ];
     assert_eq!(results.len(), STRATEGIES);
     for (name, (worst, block)) in &results {
         println!("{name}: worst block |z| = {worst:.2} (block {block}), threshold {z:.2}");

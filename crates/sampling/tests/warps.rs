@@ -296,7 +296,8 @@ fn solid_angle_matches_closed_forms() {
 #[test]
 fn pdfs_integrate_to_one() {
     let grid = SphericalGrid::sphere(8);
-    let cases: [(&str, Box<dyn Fn(Vec3) -> f64>); 3] = [
+    type Pdf = Box<dyn Fn(Vec3) -> f64>;
+    let cases: [(&str, Pdf); 3] = [
         (
             "cosine",
             Box::new(|w: Vec3| pdf_cosine_hemisphere(w.z).value() as f64),
