@@ -72,3 +72,30 @@ fn pdf_integrates_to_success_probability_lambert_ward() {
 fn pdf_integrates_to_success_probability_ggx() {
     run(|c| c.family.starts_with("ggx"));
 }
+
+/// The microfacet distribution's own normalisations: ∫ D(ĥ) cos θh dĥ = 1 and, for the
+/// visible normals, ∫ D_ωo(ĥ) dĥ = 1 (Heitz 2018, eq. 2–3).
+#[test]
+fn trowbridge_reitz_normalisation() {
+    use veach_bsdf::TrowbridgeReitz;
+    use veach_sampling::chi2::{SphericalGrid, integrate_sphere};
+    let grid = SphericalGrid::sphere(16);
+    for alpha in [0.1f32, 0.5, 1.0] {
+        let d = TrowbridgeReitz::new(alpha);
+        let projected = integrate_sphere(&grid, &|h| {
+            let h = h.normalize_or_zero();
+            d.d(h) as f64 * h.z.max(0.0) as f64
+        });
+        println!("integral: TR alpha={alpha}: ∫ D cos θh = {projected:.7}");
+        assert!((projected - 1.0).abs() <= QUADRATURE_BUDGET, "{projected}");
+        for (_, wo) in common::outgoing() {
+            let visible =
+                integrate_sphere(&grid, &|h| d.pdf_visible(wo, h.normalize_or_zero()) as f64);
+            println!(
+                "integral: TR alpha={alpha} wo.z={}: ∫ D_wo = {visible:.7}",
+                wo.z
+            );
+            assert!((visible - 1.0).abs() <= QUADRATURE_BUDGET, "{visible}");
+        }
+    }
+}
