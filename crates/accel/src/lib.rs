@@ -26,6 +26,8 @@ pub mod triangle;
 use glam::Vec3;
 
 pub use bvh::Bvh;
+/// Build parameters of obvhs, for [`Bvh::build_with_params`].
+pub use obvhs::BvhBuildParams;
 pub use offset::{SHADOW_EPSILON, offset_ray_origin, spawn_ray_to};
 pub use triangle::{TriangleHit, WatertightRay, intersect_triangle, triangle_normal};
 
