@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use veach::image_io;
 use veach_integrator::{
     BSDF, LIGHT, PinholeCamera, RenderSettings, Strategy, TracedScene, WeightKind, render_strategy,
+    replay_strategy,
 };
 use veach_scene::{LoadOptions, TriangleSampling};
 
@@ -103,6 +104,10 @@ struct RenderArgs {
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
+    /// Replay one pixel sample X,Y,SAMPLE exactly as the render computes it (same random
+    /// stream), print what it computed, and write no image (like pbrt-v4's --debugstart).
+    #[arg(long, value_parser = parse_sample)]
+    debug_sample: Option<(u32, u32, u32)>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -159,6 +164,18 @@ fn load(
     Ok((traced, load_time))
 }
 
+fn parse_sample(s: &str) -> Result<(u32, u32, u32), String> {
+    let v: Vec<u32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("'{s}': {e}"))?;
+    match v.as_slice() {
+        [x, y, n] => Ok((*x, *y, *n)),
+        _ => Err(format!("'{s}': expected X,Y,SAMPLE")),
+    }
+}
+
 fn render(args: RenderArgs) -> Result<()> {
     if let Some(t) = args.threads {
         rayon::ThreadPoolBuilder::new()
@@ -210,6 +227,52 @@ fn render(args: RenderArgs) -> Result<()> {
             bsdf_samples: args.bsdf_samples,
         }
     };
+    if let Some((x, y, sample)) = args.debug_sample {
+        if x >= width || y >= height {
+            bail!("--debug-sample {x},{y}: outside the {width}x{height} image");
+        }
+        let settings = RenderSettings {
+            width,
+            height,
+            spp: 1,
+            time_limit: None,
+            seed: args.seed,
+            pass_spp: 1,
+        };
+        let r = replay_strategy(&traced, &camera, strategy, &settings, (x, y, sample));
+        println!(
+            "pixel ({x}, {y}) sample {sample}, seed {}, strategy {strategy:?}",
+            args.seed
+        );
+        println!("camera ray: origin {} dir {}", r.origin, r.dir);
+        match &r.hit {
+            Some(h) => println!(
+                "hit: t {} p {} ng {} primitive {} uv {} light {:?}",
+                h.t, h.p, h.ng, h.primitive, h.uv, h.light
+            ),
+            None => println!("hit: none"),
+        }
+        println!("emitted: {}", r.emitted);
+        println!("direct: {}", r.direct.radiance);
+        println!(
+            "  light technique: weighted {} unweighted {}",
+            r.direct.weighted[LIGHT], r.direct.unweighted[LIGHT]
+        );
+        println!(
+            "  bsdf technique:  weighted {} unweighted {}",
+            r.direct.weighted[BSDF], r.direct.unweighted[BSDF]
+        );
+        let total = r.emitted + r.direct.radiance;
+        println!(
+            "sample value: {total}{}",
+            if total.is_finite() {
+                ""
+            } else {
+                "  <- NON-FINITE"
+            }
+        );
+        return Ok(());
+    }
     let outputs: Vec<PathBuf> = args.output.iter().chain(args.png.iter()).cloned().collect();
     let exr_path = match (&args.output, &args.png) {
         (None, None) => Some(PathBuf::from(format!(

@@ -137,3 +137,48 @@ fn compare_refuses_images_of_different_size() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("differ in size"));
 }
+
+#[test]
+fn debug_sample_replays_one_sample_and_writes_nothing() {
+    let dir = scratch("cli-debug");
+    let out = veach()
+        .args([
+            "render",
+            &asset("veach-mis/scene.toml"),
+            "--width",
+            "32",
+            "--height",
+            "18",
+            "--debug-sample",
+            "16,9,3",
+            "-o",
+        ])
+        .arg(dir.join("never.exr"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("pixel (16, 9) sample 3") && text.contains("sample value:"),
+        "{text}"
+    );
+    assert!(!dir.join("never.exr").exists());
+    let bad = veach()
+        .args([
+            "render",
+            &asset("veach-mis/scene.toml"),
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--debug-sample",
+            "9,0,0",
+        ])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+}

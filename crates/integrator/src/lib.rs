@@ -24,7 +24,10 @@ mod weight;
 pub use camera::PinholeCamera;
 pub use estimator::{BSDF, DirectEstimate, DirectLighting, LIGHT, OneSampleMis, ShadingContext};
 pub use film::{Film, PixelStats};
-pub use render::{DirectEstimator, Progress, RenderSettings, Strategy, render, render_strategy};
+pub use render::{
+    DirectEstimator, Progress, RenderSettings, SampleReplay, Strategy, WithEstimator, render,
+    render_strategy, replay_sample, replay_strategy,
+};
 pub use scene::{DirectScene, SurfaceHit, SurfaceMaterial};
 pub use traced::{NoLightError, TracedScene};
 pub use weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};

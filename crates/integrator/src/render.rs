@@ -3,7 +3,7 @@
 use crate::camera::PinholeCamera;
 use crate::estimator::{DirectEstimate, DirectLighting, OneSampleMis, ShadingContext};
 use crate::film::{Film, PixelStats};
-use crate::scene::DirectScene;
+use crate::scene::{DirectScene, SurfaceHit};
 use crate::weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -120,6 +120,22 @@ struct Tile {
     pixels: Vec<PixelStats>,
 }
 
+/// Everything one pixel sample computed: the camera ray, what it hit, the emitted radiance seen
+/// directly and the direct-lighting estimate at the hit. Returned by [`replay_sample`].
+#[derive(Clone, Copy, Debug)]
+pub struct SampleReplay {
+    /// Camera ray origin.
+    pub origin: Vec3,
+    /// Camera ray direction (unit).
+    pub dir: Vec3,
+    /// The surface the camera ray hit, if any.
+    pub hit: Option<SurfaceHit>,
+    /// Le seen along the camera ray (an emitter, or the environment on a miss).
+    pub emitted: Vec3,
+    /// The direct-lighting estimate at the hit (zero on a miss).
+    pub direct: DirectEstimate,
+}
+
 /// One pixel sample: camera ray, emitted radiance seen directly, direct lighting at the hit.
 #[inline]
 fn pixel_sample<S: DirectScene, E: DirectEstimator>(
@@ -130,7 +146,7 @@ fn pixel_sample<S: DirectScene, E: DirectEstimator>(
     x: u32,
     y: u32,
     s: u32,
-) -> (Vec3, DirectEstimate) {
+) -> SampleReplay {
     let pixel = y as u64 * settings.width as u64 + x as u64;
     let mut rng = Pcg32::for_sample(settings.seed, pixel, s as u64);
     let jitter = rng.next_2d();
@@ -142,20 +158,42 @@ fn pixel_sample<S: DirectScene, E: DirectEstimator>(
     );
     let origin = camera.origin();
     let lights = scene.lights();
+    let mut out = SampleReplay {
+        origin,
+        dir,
+        hit: None,
+        emitted: Vec3::ZERO,
+        direct: DirectEstimate::default(),
+    };
     let Some(hit) = scene.intersect(origin, dir) else {
-        let le = match scene.environment() {
-            Some(e) => lights[e as usize].le(origin + dir, Vec3::ZERO, -dir),
-            None => Vec3::ZERO,
-        };
-        return (le, DirectEstimate::default());
+        if let Some(e) = scene.environment() {
+            out.emitted = lights[e as usize].le(origin + dir, Vec3::ZERO, -dir);
+        }
+        return out;
     };
-    let emitted = match hit.light {
-        Some(l) => lights[l as usize].le(hit.p, hit.ng, -dir),
-        None => Vec3::ZERO,
-    };
+    out.hit = Some(hit);
+    if let Some(l) = hit.light {
+        out.emitted = lights[l as usize].le(hit.p, hit.ng, -dir);
+    }
     let material = scene.surface(&hit);
     let sc = ShadingContext::new(&hit, -dir, material.bsdf, material.ns);
-    (emitted, estimator.estimate(scene, &sc, &mut rng))
+    out.direct = estimator.estimate(scene, &sc, &mut rng);
+    out
+}
+
+/// Recomputes pixel sample `sample` of pixel (`x`, `y`) exactly as [`render`] computes it
+/// (same random stream), for debugging a bad pixel in isolation — under a debugger, or by
+/// printing the replay — as pbrt-v4's `--debugstart` does.
+pub fn replay_sample<S: DirectScene, E: DirectEstimator>(
+    scene: &S,
+    camera: &PinholeCamera,
+    estimator: &E,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+    sample: u32,
+) -> SampleReplay {
+    pixel_sample(scene, camera, estimator, settings, x, y, sample)
 }
 
 /// Renders `scene` through `camera` with `estimator`. The image is a pure function of the
@@ -204,7 +242,7 @@ pub fn render<S: DirectScene, E: DirectEstimator>(
                 for i in 0..tile.w {
                     let stats = &mut tile.pixels[(j * tile.w + i) as usize];
                     for s in spp_done..s1 {
-                        let (e, d) = pixel_sample(
+                        let r = pixel_sample(
                             scene,
                             camera,
                             estimator,
@@ -213,7 +251,7 @@ pub fn render<S: DirectScene, E: DirectEstimator>(
                             tile.y0 + j,
                             s,
                         );
-                        stats.add(e, &d);
+                        stats.add(r.emitted, &r.direct);
                     }
                 }
             }
@@ -249,8 +287,54 @@ pub fn render<S: DirectScene, E: DirectEstimator>(
     }
 }
 
-/// [`render`] with a [`Strategy`] chosen at run time: dispatches once, by `match`, to the
-/// estimator monomorphised for the chosen weight.
+/// A computation to run with the estimator a [`Strategy`] names: [`Strategy::dispatch`]
+/// monomorphises `run` for the concrete estimator and weight, once, outside any loop.
+pub trait WithEstimator {
+    /// What the computation returns.
+    type Output;
+    /// Runs with the concrete estimator.
+    fn run<E: DirectEstimator>(self, estimator: &E) -> Self::Output;
+}
+
+impl Strategy {
+    /// Calls `f.run` with the estimator this strategy names, dispatching by `match` on the
+    /// technique model and the weight (ten monomorphised instances in all).
+    pub fn dispatch<F: WithEstimator>(self, f: F) -> F::Output {
+        fn with_weight<F: WithEstimator, W: MisWeight>(
+            strategy: Strategy,
+            weight: W,
+            f: F,
+        ) -> F::Output {
+            match strategy {
+                Strategy::Multi {
+                    light_samples,
+                    bsdf_samples,
+                    ..
+                } => f.run(&DirectLighting {
+                    weight,
+                    light_samples,
+                    bsdf_samples,
+                }),
+                Strategy::OneSample {
+                    light_probability, ..
+                } => f.run(&OneSampleMis {
+                    weight,
+                    light_probability,
+                }),
+            }
+        }
+        let (Strategy::Multi { weight, .. } | Strategy::OneSample { weight, .. }) = self;
+        match weight {
+            WeightKind::Mean => with_weight(self, ArithmeticMean, f),
+            WeightKind::Balance => with_weight(self, Balance, f),
+            WeightKind::Power(beta) => with_weight(self, Power { beta }, f),
+            WeightKind::Maximum => with_weight(self, Maximum, f),
+            WeightKind::Cutoff(alpha) => with_weight(self, Cutoff { alpha }, f),
+        }
+    }
+}
+
+/// [`render`] with a [`Strategy`] chosen at run time (see [`Strategy::dispatch`]).
 pub fn render_strategy<S: DirectScene>(
     scene: &S,
     camera: &PinholeCamera,
@@ -259,75 +343,60 @@ pub fn render_strategy<S: DirectScene>(
     cancel: Option<&AtomicBool>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Film {
-    fn with_weight<S: DirectScene, W: MisWeight>(
-        scene: &S,
-        camera: &PinholeCamera,
-        weight: W,
-        strategy: Strategy,
-        settings: &RenderSettings,
-        cancel: Option<&AtomicBool>,
-        progress: &(dyn Fn(Progress) + Sync),
-    ) -> Film {
-        match strategy {
-            Strategy::Multi {
-                light_samples,
-                bsdf_samples,
-                ..
-            } => {
-                let e = DirectLighting {
-                    weight,
-                    light_samples,
-                    bsdf_samples,
-                };
-                render(scene, camera, &e, settings, cancel, progress)
-            }
-            Strategy::OneSample {
-                light_probability, ..
-            } => {
-                let e = OneSampleMis {
-                    weight,
-                    light_probability,
-                };
-                render(scene, camera, &e, settings, cancel, progress)
-            }
+    struct Render<'a, S> {
+        scene: &'a S,
+        camera: &'a PinholeCamera,
+        settings: &'a RenderSettings,
+        cancel: Option<&'a AtomicBool>,
+        progress: &'a (dyn Fn(Progress) + Sync),
+    }
+    impl<S: DirectScene> WithEstimator for Render<'_, S> {
+        type Output = Film;
+        fn run<E: DirectEstimator>(self, e: &E) -> Film {
+            render(
+                self.scene,
+                self.camera,
+                e,
+                self.settings,
+                self.cancel,
+                self.progress,
+            )
         }
     }
-    let kind = match strategy {
-        Strategy::Multi { weight, .. } | Strategy::OneSample { weight, .. } => weight,
-    };
-    match kind {
-        WeightKind::Mean => with_weight(
-            scene,
-            camera,
-            ArithmeticMean,
-            strategy,
-            settings,
-            cancel,
-            progress,
-        ),
-        WeightKind::Balance => {
-            with_weight(scene, camera, Balance, strategy, settings, cancel, progress)
-        }
-        WeightKind::Power(beta) => with_weight(
-            scene,
-            camera,
-            Power { beta },
-            strategy,
-            settings,
-            cancel,
-            progress,
-        ),
-        WeightKind::Maximum => {
-            with_weight(scene, camera, Maximum, strategy, settings, cancel, progress)
-        }
-        WeightKind::Cutoff(alpha) => with_weight(
-            scene,
-            camera,
-            Cutoff { alpha },
-            strategy,
-            settings,
-            cancel,
-            progress,
-        ),
+    strategy.dispatch(Render {
+        scene,
+        camera,
+        settings,
+        cancel,
+        progress,
+    })
+}
+
+/// [`replay_sample`] with a [`Strategy`] chosen at run time.
+pub fn replay_strategy<S: DirectScene>(
+    scene: &S,
+    camera: &PinholeCamera,
+    strategy: Strategy,
+    settings: &RenderSettings,
+    (x, y, sample): (u32, u32, u32),
+) -> SampleReplay {
+    struct Replay<'a, S> {
+        scene: &'a S,
+        camera: &'a PinholeCamera,
+        settings: &'a RenderSettings,
+        at: (u32, u32, u32),
     }
+    impl<S: DirectScene> WithEstimator for Replay<'_, S> {
+        type Output = SampleReplay;
+        fn run<E: DirectEstimator>(self, e: &E) -> SampleReplay {
+            let (x, y, s) = self.at;
+            replay_sample(self.scene, self.camera, e, self.settings, x, y, s)
+        }
+    }
+    strategy.dispatch(Replay {
+        scene,
+        camera,
+        settings,
+        at: (x, y, sample),
+    })
 }

@@ -291,3 +291,29 @@ fn image_is_bitwise_identical_for_any_thread_count_and_pass_size() {
     assert_eq!(a, b);
     assert_eq!(a.nonfinite(), 0);
 }
+
+#[test]
+fn replaying_a_sample_reproduces_the_render_bitwise() {
+    let s = scene(true);
+    let settings = RenderSettings {
+        width: W,
+        height: H,
+        spp: 1,
+        seed: 9,
+        ..Default::default()
+    };
+    let strategy = Strategy::Multi {
+        weight: WeightKind::Power(2.0),
+        light_samples: 1,
+        bsdf_samples: 1,
+    };
+    let film = render_strategy(&s, &camera(), strategy, &settings, None, &|_| {});
+    for (x, y) in [(0, 0), (5, 7), (W - 1, H - 1), (12, 8)] {
+        let r = replay_strategy(&s, &camera(), strategy, &settings, (x, y, 0));
+        let value = r.emitted + r.direct.radiance;
+        assert_eq!(
+            value.to_array().map(f32::to_bits),
+            film.pixel(x, y).mean.to_array().map(f32::to_bits)
+        );
+    }
+}
