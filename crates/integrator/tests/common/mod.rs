@@ -118,6 +118,12 @@ impl TestScene {
         self
     }
 
+    /// The hit of the ray with shape `index` alone, ignoring every other shape (e.g. to shade a
+    /// point of a plane that lies inside or under an emitter).
+    pub fn intersect_shape(&self, index: usize, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
+        self.hit_shape(index, origin, dir)
+    }
+
     fn hit_shape(&self, index: usize, o: Vec3, d: Vec3) -> Option<SurfaceHit> {
         match &self.shapes[index] {
             Shape::Rect { center, u, v, .. } => {
