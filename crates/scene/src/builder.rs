@@ -87,6 +87,8 @@ pub(crate) struct Builder<'o> {
     pub environments: Vec<Vec3>,
     pub cameras: Vec<Camera>,
     pub degenerate: usize,
+    /// Triangles the loaders have processed, kept or dropped ([`Builder::count_work`]).
+    processed: usize,
     pub skipped_primitives: usize,
     pub warnings: Vec<String>,
     default_material: Option<u32>,
@@ -109,6 +111,7 @@ impl<'o> Builder<'o> {
             environments: Vec::new(),
             cameras: Vec::new(),
             degenerate: 0,
+            processed: 0,
             skipped_primitives: 0,
             warnings: Vec::new(),
             default_material: None,
@@ -155,6 +158,25 @@ impl<'o> Builder<'o> {
             return Err(SceneError::invalid(
                 path,
                 format!("more than {MAX_TRIANGLES} triangles"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Counts `extra` triangles that a loader is about to process, kept or dropped as
+    /// degenerate, and fails once a file has made it process more than [`MAX_TRIANGLES`]. This
+    /// bounds the work of a file, which [`Builder::check_capacity`] alone does not: a small glTF
+    /// file can instantiate a large mesh of degenerate triangles (all dropped, so never
+    /// counted there) from many nodes or instances.
+    pub(crate) fn count_work(&mut self, path: &str, extra: usize) -> Result<(), SceneError> {
+        self.processed = self.processed.saturating_add(extra);
+        if self.processed > MAX_TRIANGLES {
+            return Err(SceneError::invalid(
+                path,
+                format!(
+                    "more than {MAX_TRIANGLES} triangles (counting the instances of each mesh \
+                     and the degenerate triangles that would be dropped)"
+                ),
             ));
         }
         Ok(())
@@ -260,17 +282,40 @@ impl<'o> Builder<'o> {
             .map(|(lo, hi)| 0.5 * (hi - lo).length())
             .filter(|r| *r > 0.0 && r.is_finite())
             .unwrap_or(1.0);
-        let mut lights = std::mem::take(&mut self.lights);
-        for (dir, e) in std::mem::take(&mut self.directional) {
-            lights.push(DirectionalLight::new(dir, e, scene_radius).into());
-        }
-        for l in std::mem::take(&mut self.environments) {
-            lights.push(ConstantEnvironment::new(l, scene_radius).into());
+        // A light whose power overflows f32 (finite intensity or radiance, but huge, or over a
+        // huge area) would never be chosen by power-proportional light sampling: it is dropped
+        // with a warning instead of being kept as a light that silently does nothing.
+        let finite = |l: &Light| l.power().is_finite();
+        let mut overflowing = 0usize;
+        let mut lights = Vec::new();
+        let declared = std::mem::take(&mut self.lights)
+            .into_iter()
+            .chain(
+                std::mem::take(&mut self.directional)
+                    .into_iter()
+                    .map(|(dir, e)| DirectionalLight::new(dir, e, scene_radius).into()),
+            )
+            .chain(
+                std::mem::take(&mut self.environments)
+                    .into_iter()
+                    .map(|l| ConstantEnvironment::new(l, scene_radius).into()),
+            );
+        for l in declared {
+            if finite(&l) {
+                lights.push(l);
+            } else {
+                overflowing += 1;
+            }
         }
         for (s, e) in self.spheres.iter_mut().zip(&self.sphere_emission) {
             if let Some(l) = SphereLight::new(s.center, s.radius, *e) {
-                s.light = Some(lights.len() as u32);
-                lights.push(l.into());
+                let l = Light::from(l);
+                if finite(&l) {
+                    s.light = Some(lights.len() as u32);
+                    lights.push(l);
+                } else {
+                    overflowing += 1;
+                }
             }
         }
         let sampling = self.options.triangle_sampling;
@@ -282,10 +327,21 @@ impl<'o> Builder<'o> {
         {
             if e.max_element() > 0.0 {
                 if let Some(l) = TriangleLight::new(*t, *e, *two_sided, sampling) {
-                    info.light = Some(lights.len() as u32);
-                    lights.push(l.into());
+                    let l = Light::from(l);
+                    if finite(&l) {
+                        info.light = Some(lights.len() as u32);
+                        lights.push(l);
+                    } else {
+                        overflowing += 1;
+                    }
                 }
             }
+        }
+        if overflowing > 0 {
+            self.warn(
+                path,
+                format!("dropped {overflowing} light(s) whose power overflows f32"),
+            );
         }
         if lights.is_empty() && self.options.sky.is_none() {
             return Err(SceneError::NoLight {

@@ -28,8 +28,9 @@ const SUPPORTED_REQUIRED: &[&str] = &[
     "EXT_mesh_gpu_instancing",
 ];
 
-/// Most elements an accessor without a buffer view (all zeros, maybe sparse) may declare: such
-/// an accessor has no data to validate its count against.
+/// Most elements that the accessors without a buffer view (all zeros, maybe sparse) of a file
+/// may declare, all reads together: such an accessor has no data to validate its count
+/// against, and it is read once per primitive (or node) that uses it.
 const MAX_VIEWLESS_COUNT: usize = 1 << 22;
 
 /// Imports the glTF asset in `bytes` into `b`, under the transform `xf`.
@@ -162,6 +163,7 @@ fn import_checked(
         materials: Vec::new(),
         default_material: None,
         meshes: HashMap::new(),
+        viewless_left: std::cell::Cell::new(MAX_VIEWLESS_COUNT),
     };
     ctx.build_materials(b, ov);
     ctx.traverse(b, xf, ov)
@@ -361,6 +363,8 @@ struct Ctx<'d, 'b> {
     default_material: Option<u32>,
     /// mesh index → its primitives.
     meshes: HashMap<usize, Arc<Vec<Prim>>>,
+    /// How many more elements accessors without a buffer view may produce.
+    viewless_left: std::cell::Cell<usize>,
 }
 
 impl Ctx<'_, '_> {
@@ -683,6 +687,8 @@ impl Ctx<'_, '_> {
                 }
                 let instances = self.instances(node)?;
                 let prims = self.mesh(b, &mesh, ov)?;
+                let per_instance = prims.iter().map(|p| p.tris.len()).sum::<usize>();
+                b.count_work(self.name, per_instance.saturating_mul(instances.len()))?;
                 for inst in &instances {
                     let x = Xform::new(world * *inst);
                     for p in prims.iter() {
@@ -1167,11 +1173,14 @@ impl Ctx<'_, '_> {
                 out
             }
             None => {
-                if count > MAX_VIEWLESS_COUNT {
+                let left = self.viewless_left.get();
+                if count > left {
                     return Err(format!(
-                        "accessor {ai} has no bufferView and an implausible count {count}"
+                        "accessor {ai} has no bufferView and an implausible count {count} (at \
+                         most {MAX_VIEWLESS_COUNT} such elements per file, {left} left)"
                     ));
                 }
+                self.viewless_left.set(left - count);
                 vec![0.0; count * dims]
             }
         };

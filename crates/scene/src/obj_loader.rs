@@ -152,6 +152,68 @@ fn map_file(s: &str) -> Option<String> {
     (!name.is_empty()).then_some(name)
 }
 
+/// Checks the face (and line) indices of an OBJ before `tobj` sees them: tobj resolves them
+/// with unchecked arithmetic, so that a relative index reaching before the first texture
+/// coordinate or normal, or an index far past the last one, overflows its `vt * 2` or
+/// `vn * 3` (a panic where overflow checks are on, a wrapped index and a wrong element or a
+/// late error where they are off). Rejects, naming the line, any index of a kind of element
+/// the file has that points before the first element defined so far (relative) or past the
+/// last one in the file (absolute). Indices of texture coordinates or normals in a file that
+/// has none are ignored, as tobj ignores them; index 0 is left to tobj.
+fn check_face_indices(src: &str) -> Result<(), String> {
+    const KINDS: [&str; 3] = ["vertex", "texture coordinate", "normal"];
+    let kind = |w: Option<&str>| match w {
+        Some("v") => Some(0),
+        Some("vt") => Some(1),
+        Some("vn") => Some(2),
+        _ => None,
+    };
+    let mut total = [0usize; 3];
+    for line in src.lines() {
+        if let Some(k) = kind(line.split_whitespace().next()) {
+            total[k] += 1;
+        }
+    }
+    let mut seen = [0usize; 3];
+    for (ln, line) in src.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let first = words.next();
+        if let Some(k) = kind(first) {
+            seen[k] += 1;
+            continue;
+        }
+        if !matches!(first, Some("f" | "l")) {
+            continue;
+        }
+        for w in words {
+            for (k, part) in w.split('/').take(3).enumerate() {
+                // Unparsable indices are tobj's to report.
+                let Ok(x) = part.parse::<i64>() else {
+                    continue;
+                };
+                if k > 0 && total[k] == 0 {
+                    continue;
+                }
+                let ok = if x < 0 {
+                    x.unsigned_abs() <= seen[k] as u64
+                } else {
+                    x.unsigned_abs() <= total[k] as u64
+                };
+                if !ok {
+                    let n = if x < 0 { seen[k] } else { total[k] };
+                    let before = if x < 0 { " before this line" } else { "" };
+                    return Err(format!(
+                        "line {}: face index {x} refers to no {} ({n} defined{before})",
+                        ln + 1,
+                        KINDS[k]
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Imports the OBJ in `src` into `b`, under the transform `xf`.
 pub(crate) fn import(
     b: &mut Builder,
@@ -201,6 +263,7 @@ pub(crate) fn import(
             }
         }
     };
+    check_face_indices(src).map_err(|m| SceneError::invalid(name, m))?;
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -382,6 +445,39 @@ fn make_material(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn face_indices_are_checked_before_tobj() {
+        let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n";
+        for ok in [
+            "f 1 2 3",
+            "f -3 -2 -1",
+            "f 1/1/1 2/1/1 3/-1/-1",
+            "f 1/0 2/0 3/0",
+            "l 1 2",
+            "f 1 2 3 x",
+        ] {
+            assert_eq!(check_face_indices(&format!("{tri}{ok}\n")), Ok(()), "{ok}");
+        }
+        // Texture coordinate indices in a file without any are ignored (as tobj does).
+        assert_eq!(check_face_indices("v 0 0 0\nf 1/7 1/7 1/7\n"), Ok(()));
+        for (bad, what) in [
+            (
+                "f 1/-2 2/1 3/1",
+                "face index -2 refers to no texture coordinate",
+            ),
+            ("f 1//7000000000000000000 2 3", "no normal (1 defined)"),
+            ("f 1 2 -4", "no vertex (3 defined before this line)"),
+            ("f 1 2 4", "no vertex (3 defined)"),
+            ("l 1/2 2/2", "no texture coordinate"),
+        ] {
+            let e = check_face_indices(&format!("{tri}{bad}\n")).unwrap_err();
+            assert!(e.starts_with("line 6: ") && e.contains(what), "{bad}: {e}");
+        }
+        // A relative index counts what is defined before its line only.
+        let e = check_face_indices("v 0 0 0\nf -2 -1 -1\nv 1 0 0\n").unwrap_err();
+        assert!(e.contains("line 2:"), "{e}");
+    }
 
     #[test]
     fn map_file_skips_options() {

@@ -774,7 +774,11 @@ fn quad_geometry(
             .map(|s| s.span())
             .or(d.size.as_ref().map(|s| s.span()))
             .unwrap_or(table);
-        return Err(ctx.at(span, "zero-size quad: its edges are parallel or zero"));
+        return Err(ctx.at(
+            span,
+            "zero-size quad: its edges are parallel or zero (or so long that its area \
+             overflows)",
+        ));
     }
     Ok((corner, e1, e2))
 }
@@ -857,14 +861,24 @@ fn shape(ctx: &Ctx, b: &mut Builder, item: &Spanned<ItemDef>) -> Result<(), Scen
                 .unwrap_or_default();
             let sub_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
             let start = b.triangles.len();
+            // A mesh file that cannot be read (missing, a directory) is an error of this file,
+            // at its `file` value; errors inside the mesh file name the mesh file.
+            let read = || {
+                std::fs::read(&path).map_err(|e| {
+                    ctx.at(
+                        file.span(),
+                        format!("cannot read mesh file `{}` ({pname}): {e}", file.get_ref()),
+                    )
+                })
+            };
             match ext.as_str() {
                 "obj" => {
-                    let bytes = crate::read_file(&path)?;
+                    let bytes = read()?;
                     let text = String::from_utf8_lossy(&bytes);
                     crate::obj_loader::import(b, &text, Some(&sub_dir), &pname, &xf, &ov)?;
                 }
                 "gltf" | "glb" => {
-                    let bytes = crate::read_file(&path)?;
+                    let bytes = read()?;
                     crate::gltf_loader::import(b, &bytes, Some(&sub_dir), &pname, &xf, &ov)?;
                 }
                 _ => {
