@@ -182,3 +182,43 @@ fn debug_sample_replays_one_sample_and_writes_nothing() {
         .unwrap();
     assert!(!bad.status.success());
 }
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_after_the_pass_and_writes_what_was_rendered() {
+    let dir = scratch("cli-interrupt");
+    let exr = dir.join("partial.exr");
+    let _ = std::fs::remove_file(&exr);
+    let child = veach()
+        .args([
+            "render",
+            &asset("veach-mis/scene.toml"),
+            "--width",
+            "64",
+            "--height",
+            "36",
+            "--spp",
+            "1000000",
+            "-q",
+            "-o",
+        ])
+        .arg(&exr)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    let img = veach::image_io::read_exr(&exr).unwrap();
+    assert_eq!((img.width, img.height), (64, 36));
+    assert!(img.pixels.iter().all(|p| p.is_finite()));
+    // The summary reports how many whole passes were rendered: fewer than asked.
+    assert!(!stderr.contains(" 1000000 spp"), "{stderr}");
+}
