@@ -1,6 +1,6 @@
 //! Bad input never panics: degenerate and NaN triangles are dropped and counted, malformed
 //! glTF and OBJ give one-line errors, and the third-party corpora of invalid files (in
-//! ../shared, when present) load or fail cleanly.
+//! tests/data/bad-input) load or fail cleanly.
 
 mod common;
 
@@ -218,17 +218,19 @@ fn corpus(dir: &Path, exts: &[&str], out: &mut Vec<std::path::PathBuf>) {
     }
 }
 
-/// The glTF-Validator and tinyobjloader corpora of mostly invalid files (shared/, beside the
-/// repository; skipped when absent): each loads or fails with a one-line error, never panics.
+/// The glTF-Validator and tinyobjloader corpora of mostly invalid files (copied with their
+/// licenses into the repository's tests/data/bad-input): each loads or fails with a one-line
+/// error, never panics. (`tests/bad_input.rs` of the root package also renders what loads.)
 #[test]
 fn third_party_bad_input_corpora() {
-    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/bad-input");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/bad-input");
     let mut files = Vec::new();
-    corpus(&shared, &["gltf", "glb", "obj"], &mut files);
-    if files.is_empty() {
-        println!("no corpus at {}; skipped", shared.display());
-        return;
-    }
+    corpus(&dir, &["gltf", "glb", "obj"], &mut files);
+    assert!(
+        files.len() > 400,
+        "the corpus at {} is missing",
+        dir.display()
+    );
     let (mut ok, mut err) = (0, 0);
     for f in &files {
         match veach_scene::load(f, &with_sky()) {
