@@ -43,8 +43,7 @@
 //!   `(sin θ cos φ, sin θ sin φ, cos θ)` with `θ = π i / N`, `φ = 2π (j mod N) / N` (f32,
 //!   Rust's `sin`/`cos`). For `i` in `0..N`, `j` in `0..N` (i outer), in this order, the
 //!   triangles `[v(i,j), v(i+1,j), v(i+1,j+1)]` unless `i = N−1`, then
-//!   `[v(i,j), v(i+1,j+1), v(i,j+1)]` unless `i = 0`: `2N² − 2N` triangles (the same sphere as
-//!   `crates/accel/examples/accel_speed.rs`). The exact f32 triangles are exported (below).
+//!   `[v(i,j), v(i+1,j+1), v(i,j+1)]` unless `i = 0`: `2N² − 2N` triangles. The exact f32 triangles are exported (below).
 //!   Timed: `Bvh::build` (obvhs PLOC, `medium_build`, then the CWBVH collapse and leaf
 //!   reordering) on rayon's global pool (all cores) and in a 1-thread pool.
 //! * **Cornell box**: `assets/cornell-box/scene.toml` loaded by `veach::scene::load` with
