@@ -30,7 +30,7 @@ use crate::{LightPdf, LightSample, ShadingPoint, is_valid_emission, luminance};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 use veach_sampling::warp::{
-    SPHERICAL_TRIANGLE_MAX_SOLID_ANGLE, SPHERICAL_TRIANGLE_MIN_SOLID_ANGLE, pdf_spherical_triangle,
+    SPHERICAL_TRIANGLE_MAX_SOLID_ANGLE, SPHERICAL_TRIANGLE_MIN_SOLID_ANGLE,
     sample_spherical_triangle, sample_uniform_triangle, spherical_triangle_solid_angle,
     triangle_area,
 };
@@ -158,15 +158,23 @@ impl TriangleLight {
     /// [[`TRIANGLE_MIN_SOLID_ANGLE`], [`TRIANGLE_MAX_SOLID_ANGLE`]] and `Area` elsewhere.
     #[inline]
     pub fn technique_at(&self, p: Vec3) -> TriangleSampling {
+        match self.spherical_solid_angle(p) {
+            Some(_) => TriangleSampling::SolidAngle,
+            None => TriangleSampling::Area,
+        }
+    }
+
+    /// `Some(Ω(p))` where [`TriangleLight::technique_at`] is `SolidAngle`, `None` where it is
+    /// `Area`: the decision and the solid angle it rests on, computed once.
+    #[inline]
+    fn spherical_solid_angle(&self, p: Vec3) -> Option<f32> {
         match self.sampling {
-            TriangleSampling::Area => TriangleSampling::Area,
+            TriangleSampling::Area => None,
             TriangleSampling::SolidAngle => {
                 let omega = spherical_triangle_solid_angle(p, &self.v);
-                if (TRIANGLE_MIN_SOLID_ANGLE..=TRIANGLE_MAX_SOLID_ANGLE).contains(&omega) {
-                    TriangleSampling::SolidAngle
-                } else {
-                    TriangleSampling::Area
-                }
+                (TRIANGLE_MIN_SOLID_ANGLE..=TRIANGLE_MAX_SOLID_ANGLE)
+                    .contains(&omega)
+                    .then_some(omega)
             }
         }
     }
@@ -239,16 +247,15 @@ impl TriangleLight {
         if !self.is_lit_from(sp.p) {
             return PdfSolidAngle::ZERO;
         }
-        match self.technique_at(sp.p) {
-            TriangleSampling::SolidAngle => pdf_spherical_triangle(sp.p, &self.v),
-            TriangleSampling::Area => {
-                let dist2 = (p_light - sp.p).length_squared();
-                if !(dist2 > 0.0 && dist2.is_finite()) {
-                    return PdfSolidAngle::ZERO;
-                }
-                area_to_solid_angle(PdfArea(self.inv_area), dist2, self.n.dot(wi))
-            }
+        // The same value as `pdf_spherical_triangle` (1 / Ω in f32), without computing Ω twice.
+        if let Some(omega) = self.spherical_solid_angle(sp.p) {
+            return PdfSolidAngle(1.0 / omega);
         }
+        let dist2 = (p_light - sp.p).length_squared();
+        if !(dist2 > 0.0 && dist2.is_finite()) {
+            return PdfSolidAngle::ZERO;
+        }
+        area_to_solid_angle(PdfArea(self.inv_area), dist2, self.n.dot(wi))
     }
 
     /// Radiance leaving the triangle toward `w`: L on the emitting side(s), 0 behind a
