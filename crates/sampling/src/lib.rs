@@ -13,9 +13,11 @@ pub mod distribution;
 pub mod frame;
 pub mod measure;
 pub mod rng;
+pub mod sampler;
 pub mod warp;
 
 pub use distribution::AliasTable;
 pub use frame::Frame;
 pub use measure::{PdfArea, PdfSolidAngle, area_to_solid_angle};
 pub use rng::Pcg32;
+pub use sampler::{Draw, IndependentSampler, Sampler, dims};
