@@ -20,4 +20,4 @@ pub use distribution::AliasTable;
 pub use frame::Frame;
 pub use measure::{PdfArea, PdfSolidAngle, area_to_solid_angle};
 pub use rng::Pcg32;
-pub use sampler::{Draw, IndependentSampler, Sampler, dims};
+pub use sampler::{Draw, IndependentSampler, PixelSampler, SampleKey, Sampler, dims};

@@ -125,3 +125,42 @@ impl Sampler for Pcg32 {
         self.next_2d()
     }
 }
+
+/// Which pixel sample a sampler serves: its random numbers are a pure function of this key and
+/// of the draws asked for, whatever thread or tile computes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SampleKey {
+    /// The render's seed.
+    pub seed: u64,
+    /// Pixel column.
+    pub x: u32,
+    /// Pixel row.
+    pub y: u32,
+    /// Image width (the pixel's linear index is `y · width + x`).
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// The sample's index within its pixel.
+    pub index: u32,
+}
+
+impl SampleKey {
+    /// The pixel's row-major linear index `y · width + x`.
+    #[inline]
+    pub fn pixel(&self) -> u64 {
+        self.y as u64 * self.width as u64 + self.x as u64
+    }
+}
+
+/// A sampler that a renderer creates afresh for every pixel sample.
+pub trait PixelSampler: Sampler + Sized {
+    /// The sampler of one pixel sample.
+    fn for_sample(key: &SampleKey) -> Self;
+}
+
+impl PixelSampler for IndependentSampler {
+    #[inline]
+    fn for_sample(key: &SampleKey) -> Self {
+        IndependentSampler::new(key.seed, key.pixel(), key.index as u64)
+    }
+}
