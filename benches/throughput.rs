@@ -140,10 +140,11 @@ use std::time::{Duration, Instant};
 use criterion::{BenchmarkGroup, Criterion, SamplingMode, Throughput, measurement::WallTime};
 use glam::{Vec2, Vec3};
 use std::hint::black_box;
+use veach::TracedScene;
 use veach::accel::{Bvh, Ray, offset_ray_origin, spawn_ray_to, triangle_normal};
 use veach::bsdf::{Bsdf, GgxMetalRough, Lambert, Ward};
+use veach::integrator::render;
 use veach::integrator::{Balance, DirectLighting, DirectScene, PinholeCamera, RenderSettings};
-use veach::integrator::{TracedScene, render};
 use veach::lights::{
     ConstantEnvironment, Light, PointLight, ShadingPoint, SphereLight, SpotLight, TriangleLight,
     TriangleSampling,

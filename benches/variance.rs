@@ -121,9 +121,10 @@ use std::cell::Cell;
 use std::error::Error;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use veach::TracedScene;
 use veach::image_io::{RgbImage, read_exr, write_exr};
 use veach::integrator::{
-    Film, PinholeCamera, RenderSettings, Strategy, TracedScene, WeightKind, render_strategy,
+    Film, PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy,
 };
 use veach::scene::{LoadOptions, Scene, TriangleSampling, load, load_toml_str};
 

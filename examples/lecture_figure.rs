@@ -35,9 +35,10 @@ use glam::Vec3;
 use std::error::Error;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use veach::TracedScene;
 use veach::image_io::{tonemap, write_exr};
 use veach::integrator::{
-    BSDF, Balance, DirectLighting, Film, LIGHT, PinholeCamera, RenderSettings, TracedScene, render,
+    BSDF, Balance, DirectLighting, Film, LIGHT, PinholeCamera, RenderSettings, render,
 };
 use veach::scene::{LoadOptions, load};
 

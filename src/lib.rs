@@ -5,6 +5,9 @@
 //! on `veach` alone, and holds the image input/output of the `veach` command line.
 
 pub mod image_io;
+mod traced;
+
+pub use traced::{NoLightError, TracedScene};
 
 pub use veach_accel as accel;
 pub use veach_bsdf as bsdf;

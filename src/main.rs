@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+use veach::TracedScene;
 use veach::image_io;
 use veach_integrator::{
-    BSDF, LIGHT, PinholeCamera, RenderSettings, Strategy, TracedScene, WeightKind, render_strategy,
+    BSDF, LIGHT, PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy,
     replay_strategy,
 };
 use veach_scene::{LoadOptions, TriangleSampling};

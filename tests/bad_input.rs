@@ -17,9 +17,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use glam::Vec3;
-use veach::integrator::{
-    PinholeCamera, RenderSettings, Strategy, TracedScene, WeightKind, render_strategy,
-};
+use veach::TracedScene;
+use veach::integrator::{PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy};
 use veach::lights::Light;
 use veach::scene::{LoadOptions, Scene, SceneError, load};
 

@@ -10,6 +10,7 @@
 //! * [`intersect_triangle`] / [`WatertightRay`]: the watertight ray/triangle test of Woop,
 //!   Benthin & Wald (JCGT 2013) used for every triangle candidate, with pbrt-v4's conservative
 //!   `t` bound.
+//! * [`intersect_sphere`]: ray–sphere, for analytic spheres beside the triangles.
 //! * [`offset_ray_origin`] / [`spawn_ray_to`]: self-intersection-free ray origins (Wächter &
 //!   Binder, *Ray Tracing Gems* ch. 6).
 //!
@@ -21,6 +22,7 @@
 
 pub mod bvh;
 pub mod offset;
+pub mod sphere;
 pub mod triangle;
 
 use glam::Vec3;
@@ -29,6 +31,7 @@ pub use bvh::Bvh;
 /// Build parameters of obvhs, for [`Bvh::build_with_params`].
 pub use obvhs::BvhBuildParams;
 pub use offset::{SHADOW_EPSILON, offset_ray_origin, spawn_ray_to};
+pub use sphere::intersect_sphere;
 pub use triangle::{TriangleHit, WatertightRay, intersect_triangle, triangle_normal};
 
 /// A ray `x(t) = origin + t dir` for `t` in the open interval `(0, t_max)`.

@@ -18,7 +18,6 @@ mod estimator;
 mod film;
 mod render;
 mod scene;
-mod traced;
 mod weight;
 
 pub use camera::PinholeCamera;
@@ -29,5 +28,4 @@ pub use render::{
     render_strategy, replay_sample, replay_strategy,
 };
 pub use scene::{DirectScene, SurfaceHit, SurfaceMaterial};
-pub use traced::{NoLightError, TracedScene};
 pub use weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};

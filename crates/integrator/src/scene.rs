@@ -31,7 +31,7 @@ pub struct SurfaceMaterial {
 }
 
 /// A scene as the direct-lighting estimator and the renderer see it. Implemented by veach for
-/// a `veach-scene` scene with an obvhs BVH, and by any renderer that wants to use veach's
+/// a `veach-scene` scene with an obvhs BVH (`veach::TracedScene`, in the facade), and by any renderer that wants to use veach's
 /// estimators on its own geometry (see the crate documentation for an example). All methods
 /// are called from many threads.
 pub trait DirectScene: Sync {

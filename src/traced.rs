@@ -1,9 +1,11 @@
-//! A `veach-scene` scene with its BVH: the [`DirectScene`] that `veach render` traces.
+//! Where a loaded scene meets the accelerator: a `veach-scene` [`Scene`] with its obvhs BVH and
+//! its analytic spheres, as the [`DirectScene`] that the estimators of `veach-integrator` and
+//! `veach render` trace. The integrator itself knows no loader and no format.
 
-use crate::scene::{DirectScene, SurfaceHit, SurfaceMaterial};
 use glam::{Vec2, Vec3};
 use std::time::{Duration, Instant};
-use veach_accel::{Bvh, Ray};
+use veach_accel::{Bvh, Ray, intersect_sphere};
+use veach_integrator::{DirectScene, SurfaceHit, SurfaceMaterial};
 use veach_lights::{Light, LightSampler};
 use veach_scene::{Scene, Sphere};
 
@@ -58,32 +60,9 @@ impl TracedScene {
     }
 }
 
-/// Ray–sphere intersection with the numerically careful quadratic of Haines et al., "Precision
-/// Improvements for Ray/Sphere Intersection" (Ray Tracing Gems, ch. 7): the distance from the
-/// centre to the ray is computed directly instead of through b² − 4ac.
 #[inline]
 fn hit_sphere(s: &Sphere, o: Vec3, d: Vec3) -> Option<f32> {
-    let f = o - s.center;
-    let b = -f.dot(d);
-    let c = f.length_squared() - s.radius * s.radius;
-    let l = f + b * d;
-    let disc = s.radius * s.radius - l.length_squared();
-    if disc < 0.0 {
-        return None;
-    }
-    let q = b + b.signum() * disc.sqrt();
-    if q == 0.0 {
-        return None;
-    }
-    let (t0, t1) = (c / q, q);
-    let (t0, t1) = if t0 > t1 { (t1, t0) } else { (t0, t1) };
-    if t0 > 0.0 {
-        Some(t0)
-    } else if t1 > 0.0 {
-        Some(t1)
-    } else {
-        None
-    }
+    intersect_sphere(s.center, s.radius, o, d)
 }
 
 impl DirectScene for TracedScene {
