@@ -22,9 +22,9 @@ mod weight;
 
 pub use camera::PinholeCamera;
 pub use estimator::{BSDF, DirectEstimate, DirectLighting, LIGHT, OneSampleMis, ShadingContext};
-pub use film::{Film, PixelStats};
+pub use film::{Film, FilmError, FilmLayers, FilmSample, Layer, PixelCounts, PixelStats, fixed};
 pub use render::{
-    DirectEstimator, Progress, RenderSettings, SampleReplay, Strategy, WithEstimator, render,
+    DirectEstimator, Part, Progress, RenderSettings, SampleReplay, Strategy, WithEstimator, render,
     render_strategy, replay_sample, replay_strategy,
 };
 pub use scene::{DirectScene, SurfaceHit, SurfaceMaterial};

@@ -2,11 +2,12 @@
 
 use crate::camera::PinholeCamera;
 use crate::estimator::{DirectEstimate, DirectLighting, OneSampleMis, ShadingContext};
-use crate::film::{Film, PixelStats};
+use crate::film::{Film, FilmLayers, FilmSample};
 use crate::scene::{DirectScene, SurfaceHit};
 use crate::weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};
 use glam::Vec3;
 use rayon::prelude::*;
+use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 use veach_sampling::Pcg32;
@@ -47,6 +48,35 @@ impl<W: MisWeight> DirectEstimator for OneSampleMis<W> {
     }
 }
 
+/// Part `index` of `count` of a render split by sample index: for every pixel, the samples
+/// `index·spp/count .. (index+1)·spp/count` (integer division) of the whole render's `spp`.
+/// The parts of one render are disjoint and cover `0..spp`; each sample keeps its own random
+/// stream, so merging the parts' films ([`Film::merge`]) gives bitwise the whole render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Part {
+    /// Which part, `0 ≤ index < count`.
+    pub index: u32,
+    /// How many parts the render is split into (≥ 1).
+    pub count: u32,
+}
+
+impl Part {
+    /// The whole render: part 0 of 1.
+    pub const WHOLE: Part = Part { index: 0, count: 1 };
+
+    /// Part `index` of `count`, or `None` unless `index < count`.
+    pub fn new(index: u32, count: u32) -> Option<Part> {
+        (index < count).then_some(Part { index, count })
+    }
+
+    /// The sample indices of this part of an `spp`-sample render.
+    pub fn samples(&self, spp: u32) -> Range<u32> {
+        let n = self.count.max(1) as u64;
+        let at = |k: u64| (k * spp as u64 / n) as u32;
+        at(self.index as u64)..at(self.index as u64 + 1)
+    }
+}
+
 /// How many samples, how large, and with which seed.
 #[derive(Clone, Copy, Debug)]
 pub struct RenderSettings {
@@ -63,6 +93,10 @@ pub struct RenderSettings {
     /// Samples per pixel in one pass (progress, time limit and cancellation are checked between
     /// passes). The image does not depend on it.
     pub pass_spp: u32,
+    /// Which part of the `spp` samples to render ([`Part::WHOLE`] for all).
+    pub part: Part,
+    /// Which layers the film accumulates besides the image (the default: the variance).
+    pub layers: FilmLayers,
 }
 
 impl Default for RenderSettings {
@@ -74,6 +108,11 @@ impl Default for RenderSettings {
             time_limit: None,
             seed: 0,
             pass_spp: 4,
+            part: Part::WHOLE,
+            layers: FilmLayers {
+                variance: true,
+                ..FilmLayers::IMAGE
+            },
         }
     }
 }
@@ -117,7 +156,7 @@ struct Tile {
     y0: u32,
     w: u32,
     h: u32,
-    pixels: Vec<PixelStats>,
+    film: Film,
 }
 
 /// Everything one pixel sample computed: the camera ray, what it hit, the emitted radiance seen
@@ -134,6 +173,26 @@ pub struct SampleReplay {
     pub emitted: Vec3,
     /// The direct-lighting estimate at the hit (zero on a miss).
     pub direct: DirectEstimate,
+    /// The BSDF's albedo estimate at the hit (`Bsdf::albedo_hint`; zero on a miss).
+    pub albedo: Vec3,
+    /// The world-space shading normal at the hit, facing the camera (zero on a miss).
+    pub normal: Vec3,
+}
+
+impl SampleReplay {
+    /// What the film accumulates of this sample.
+    #[inline]
+    pub fn film_sample(&self) -> FilmSample {
+        FilmSample {
+            emission: self.emitted,
+            direct: self.direct.radiance,
+            weighted: self.direct.weighted,
+            unweighted: self.direct.unweighted,
+            albedo: self.albedo,
+            normal: self.normal,
+            hit: self.hit.is_some(),
+        }
+    }
 }
 
 /// One pixel sample: camera ray, emitted radiance seen directly, direct lighting at the hit.
@@ -164,6 +223,8 @@ fn pixel_sample<S: DirectScene, E: DirectEstimator>(
         hit: None,
         emitted: Vec3::ZERO,
         direct: DirectEstimate::default(),
+        albedo: Vec3::ZERO,
+        normal: Vec3::ZERO,
     };
     let Some(hit) = scene.intersect(origin, dir) else {
         if let Some(e) = scene.environment() {
@@ -177,6 +238,7 @@ fn pixel_sample<S: DirectScene, E: DirectEstimator>(
     }
     let material = scene.surface(&hit);
     let sc = ShadingContext::new(&hit, -dir, material.bsdf, material.ns);
+    (out.albedo, out.normal) = (material.bsdf.albedo_hint(), sc.frame.n);
     out.direct = estimator.estimate(scene, &sc, &mut rng);
     out
 }
@@ -198,11 +260,13 @@ pub fn replay_sample<S: DirectScene, E: DirectEstimator>(
 
 /// Renders `scene` through `camera` with `estimator`. The image is a pure function of the
 /// scene, camera, estimator and settings (seed, size, spp): every (pixel, sample) has its own
-/// random stream ([`Pcg32::for_sample`]) and every pixel accumulates its samples in sample
-/// order, so any thread count, tile order or pass size gives bitwise the same film.
+/// random stream ([`Pcg32::for_sample`]) and the film's sums are exact integers, so any thread
+/// count, tile order, pass size or split into parts ([`RenderSettings::part`], merged with
+/// [`Film::merge`]) gives bitwise the same film.
 ///
-/// Stops early after a whole pass if `settings.time_limit` has passed or `cancel` is set; the
-/// film's `spp` says how many samples every pixel received.
+/// Renders the samples `settings.part.samples(settings.spp)` of every pixel. Stops early
+/// after a whole pass if `settings.time_limit` has passed or `cancel` is set; the film's
+/// `first_sample` and `spp` say which samples every pixel received.
 pub fn render<S: DirectScene, E: DirectEstimator>(
     scene: &S,
     camera: &PinholeCamera,
@@ -227,21 +291,22 @@ pub fn render<S: DirectScene, E: DirectEstimator>(
                 y0,
                 w: tw,
                 h: th,
-                pixels: vec![PixelStats::default(); (tw * th) as usize],
+                film: Film::new(tw, th, 0, settings.layers),
             });
         }
     }
-    let total = settings.spp as u64 * w as u64 * h as u64;
+    let range = settings.part.samples(settings.spp);
+    let total = range.len() as u64 * w as u64 * h as u64;
     let done = AtomicU64::new(0);
     let pass = settings.pass_spp.max(1);
-    let mut spp_done = 0u32;
-    while spp_done < settings.spp {
-        let s1 = (spp_done + pass).min(settings.spp);
+    let mut next = range.start;
+    while next < range.end {
+        let s1 = next.saturating_add(pass).min(range.end);
         tiles.par_iter_mut().for_each(|tile| {
             for j in 0..tile.h {
                 for i in 0..tile.w {
-                    let stats = &mut tile.pixels[(j * tile.w + i) as usize];
-                    for s in spp_done..s1 {
+                    let index = (j * tile.w + i) as usize;
+                    for s in next..s1 {
                         let r = pixel_sample(
                             scene,
                             camera,
@@ -251,11 +316,11 @@ pub fn render<S: DirectScene, E: DirectEstimator>(
                             tile.y0 + j,
                             s,
                         );
-                        stats.add(r.emitted, &r.direct);
+                        tile.film.accumulate(index, &r.film_sample());
                     }
                 }
             }
-            let n = (s1 - spp_done) as u64 * (tile.w * tile.h) as u64;
+            let n = (s1 - next) as u64 * (tile.w * tile.h) as u64;
             let samples_done = done.fetch_add(n, Ordering::Relaxed) + n;
             progress(Progress {
                 samples_done,
@@ -263,28 +328,19 @@ pub fn render<S: DirectScene, E: DirectEstimator>(
                 elapsed: start.elapsed(),
             });
         });
-        spp_done = s1;
+        next = s1;
         let out_of_time = settings.time_limit.is_some_and(|t| start.elapsed() >= t);
         let cancelled = cancel.is_some_and(|c| c.load(Ordering::Relaxed));
         if out_of_time || cancelled {
             break;
         }
     }
-    let mut pixels = vec![PixelStats::default(); (w * h) as usize];
+    let mut film = Film::new(w, h, range.start, settings.layers);
     for tile in &tiles {
-        for j in 0..tile.h {
-            let row = ((tile.y0 + j) * w + tile.x0) as usize;
-            let src = (j * tile.w) as usize;
-            pixels[row..row + tile.w as usize]
-                .copy_from_slice(&tile.pixels[src..src + tile.w as usize]);
-        }
+        film.blit(&tile.film, tile.x0, tile.y0);
     }
-    Film {
-        width: w,
-        height: h,
-        spp: spp_done,
-        pixels,
-    }
+    film.spp = next - range.start;
+    film
 }
 
 /// A computation to run with the estimator a [`Strategy`] names: [`Strategy::dispatch`]

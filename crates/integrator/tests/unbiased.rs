@@ -277,9 +277,9 @@ fn image_is_bitwise_identical_for_any_thread_count_and_pass_size() {
         })
     };
     let bits = |f: &Film| -> Vec<u32> {
-        f.pixels
-            .iter()
-            .flat_map(|p| p.mean.to_array().into_iter().chain(p.m2.to_array()))
+        (0..W * H)
+            .map(|i| f.pixel(i % W, i / W))
+            .flat_map(|p| p.mean.to_array().into_iter().chain(p.variance().to_array()))
             .map(f32::to_bits)
             .collect()
     };
