@@ -144,7 +144,9 @@ use veach::TracedScene;
 use veach::accel::{Bvh, Ray, offset_ray_origin, spawn_ray_to, triangle_normal};
 use veach::bsdf::{Bsdf, GgxMetalRough, Lambert, Ward};
 use veach::integrator::render;
-use veach::integrator::{Balance, DirectLighting, DirectScene, PinholeCamera, RenderSettings};
+use veach::integrator::{
+    Balance, DirectLighting, DirectScene, FilmLayers, PinholeCamera, RenderSettings,
+};
 use veach::lights::{
     ConstantEnvironment, Light, PointLight, ShadingPoint, SphereLight, SpotLight, TriangleLight,
     TriangleSampling,
@@ -1028,6 +1030,9 @@ fn bench_render(c: &mut Criterion, rep: &mut Report) {
         time_limit: None,
         seed: 0,
         pass_spp: 1,
+        // what `veach render` accumulates by default: the image only
+        layers: FilmLayers::IMAGE,
+        ..Default::default()
     };
     let pools: Vec<(usize, rayon::ThreadPool)> = [1, 2]
         .into_iter()

@@ -122,9 +122,9 @@ use std::error::Error;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use veach::TracedScene;
-use veach::image_io::{RgbImage, read_exr, write_exr};
+use veach::image_io::{RenderInfo, RgbImage, read_exr, write_exr};
 use veach::integrator::{
-    Film, PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy,
+    Film, FilmLayers, PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy,
 };
 use veach::scene::{LoadOptions, Scene, TriangleSampling, load, load_toml_str};
 
@@ -458,6 +458,8 @@ pub fn timed_render(
         time_limit: None,
         seed,
         pass_spp: spp,
+        layers: FilmLayers::IMAGE,
+        ..Default::default()
     };
     let cpu = process_cpu_seconds();
     let start = Instant::now();
@@ -538,13 +540,16 @@ impl Cache<'_> {
         self.rendered.set(self.rendered.get() + 1);
         self.seconds.set(self.seconds.get() + cost.wall);
         let pixels = film.mean();
+        let mut info = RenderInfo::new(what, film.spp, seed, REFERENCE_STRATEGY);
+        info.render_time = cost.wall;
         write_exr(
             &path,
             size.0 as usize,
             size.1 as usize,
             &pixels,
+            None,
             &[],
-            film.spp,
+            &info,
         )?;
         println!(
             "  reference {what}: rendered {spp} spp in {:.1} s -> {}",

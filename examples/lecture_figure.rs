@@ -36,9 +36,10 @@ use std::error::Error;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use veach::TracedScene;
-use veach::image_io::{tonemap, write_exr};
+use veach::image_io::{RenderInfo, tonemap, write_exr};
 use veach::integrator::{
-    BSDF, Balance, DirectLighting, Film, LIGHT, PinholeCamera, RenderSettings, render,
+    BSDF, Balance, DirectLighting, Film, FilmLayers, LIGHT, PinholeCamera, RenderSettings,
+    Strategy, WeightKind, render,
 };
 use veach::scene::{LoadOptions, load};
 
@@ -189,6 +190,12 @@ fn main() -> Result<()> {
         time_limit: None,
         seed: 0,
         pass_spp: 1,
+        // the MIS panels show the technique layers
+        layers: FilmLayers {
+            techniques: true,
+            ..FilmLayers::IMAGE
+        },
+        ..Default::default()
     };
     let single_spp = scaled(SINGLE_SPP, options.spp_scale);
     let mis_spp = scaled(MIS_SPP, options.spp_scale);
@@ -249,13 +256,26 @@ fn main() -> Result<()> {
     std::fs::create_dir_all(&exr_dir).map_err(|e| format!("{}: {e}", exr_dir.display()))?;
     for p in &panels {
         let path = exr_dir.join(format!("{}.exr", p.file));
+        let (light_samples, bsdf_samples) = match p.file {
+            "bsdf_is" => (0, 1),
+            "light_is" => (1, 0),
+            _ => (1, 1),
+        };
+        let strategy = Strategy::Multi {
+            weight: WeightKind::Balance,
+            light_samples,
+            bsdf_samples,
+        };
+        let scene_name = format!("{} ({})", scene_path.display(), p.file);
+        let info = RenderInfo::new(scene_name, p.spp, 0, strategy);
         write_exr(
             &path,
             WIDTH as usize,
             height as usize,
             &p.pixels,
+            None,
             &[],
-            p.spp,
+            &info,
         )?;
     }
 

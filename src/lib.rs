@@ -5,6 +5,7 @@
 //! on `veach` alone, and holds the image input/output of the `veach` command line.
 
 pub mod image_io;
+pub mod partial;
 mod traced;
 
 pub use traced::{NoLightError, TracedScene};

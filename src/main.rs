@@ -1,4 +1,4 @@
-//! The `veach` command line: `render`, `info`, `compare`.
+//! The `veach` command line: `render`, `merge`, `info`, `compare`.
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 use veach::TracedScene;
 use veach::image_io;
 use veach_integrator::{
-    BSDF, LIGHT, PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy,
-    replay_strategy,
+    BSDF, FilmLayers, LIGHT, Part, PinholeCamera, RenderSettings, Strategy, WeightKind,
+    render_strategy, replay_strategy,
 };
 use veach_scene::{LoadOptions, TriangleSampling};
 
@@ -34,6 +34,22 @@ enum Command {
         /// Add a constant sky of this radiance (e.g. 1 or 0.5,0.6,0.8).
         #[arg(long, value_parser = parse_rgb)]
         sky: Option<Vec3>,
+    },
+    /// Merge the partial EXRs of `veach render … --part K/N` (all N, any order) into the image
+    /// of the whole render: bitwise the single-machine render's.
+    Merge {
+        /// The partial EXRs.
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// The merged linear float EXR.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// sRGB 8-bit PNG output too (tone map: 2^exposure, clamp, sRGB).
+        #[arg(long)]
+        png: Option<PathBuf>,
+        /// Exposure (stops) for the PNG.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        exposure: f32,
     },
     /// Compare an image against a reference: MSE, relMSE, mean absolute relative error, max.
     Compare {
@@ -66,6 +82,11 @@ struct RenderArgs {
     /// Stop after the first whole pass past this many seconds.
     #[arg(long)]
     time: Option<f64>,
+    /// Render only part K of N (0 ≤ K < N): for every pixel the samples K·spp/N ..
+    /// (K+1)·spp/N, written as a partial EXR for `veach merge`. Not with --time (a time budget
+    /// leaves the sample range unknown) nor --png (merge writes the PNG).
+    #[arg(long, value_name = "K/N", value_parser = parse_part, conflicts_with_all = ["time", "png"])]
+    part: Option<Part>,
     /// Light samples per shading point (n_L); 0 is pure BSDF sampling.
     #[arg(long, default_value_t = 1)]
     light_samples: u32,
@@ -93,7 +114,8 @@ struct RenderArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Extra EXR layers: techniques (weighted and unweighted per technique), variance.
+    /// Extra EXR layers: techniques (weighted and unweighted per technique, and emission),
+    /// emission, albedo, normal (first hit, for denoisers), variance (of the mean), all.
     #[arg(long, value_delimiter = ',')]
     aov: Vec<Aov>,
     /// Add a constant sky of this radiance (e.g. 1 or 0.5,0.6,0.8).
@@ -114,7 +136,35 @@ struct RenderArgs {
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum Aov {
     Techniques,
+    Emission,
+    Albedo,
+    Normal,
     Variance,
+    All,
+}
+
+/// The film layers the `--aov` list needs.
+fn film_layers(aov: &[Aov]) -> FilmLayers {
+    let has = |a: Aov| aov.contains(&a) || aov.contains(&Aov::All);
+    FilmLayers {
+        techniques: has(Aov::Techniques),
+        emission: has(Aov::Techniques) || has(Aov::Emission),
+        albedo: has(Aov::Albedo),
+        normal: has(Aov::Normal),
+        variance: has(Aov::Variance),
+    }
+}
+
+fn parse_part(s: &str) -> Result<Part, String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("'{s}': expected K/N, e.g. 0/4"))?;
+    let k: u32 = k.trim().parse().map_err(|e| format!("'{s}': K: {e}"))?;
+    let n: u32 = n.trim().parse().map_err(|e| format!("'{s}': N: {e}"))?;
+    if n == 0 {
+        return Err(format!("'{s}': N must be at least 1"));
+    }
+    Part::new(k, n).ok_or_else(|| format!("'{s}': K must be below N (parts are 0 … {})", n - 1))
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -239,6 +289,7 @@ fn render(args: RenderArgs) -> Result<()> {
             time_limit: None,
             seed: args.seed,
             pass_spp: 1,
+            ..Default::default()
         };
         let r = replay_strategy(&traced, &camera, strategy, &settings, (x, y, sample));
         println!(
@@ -277,10 +328,13 @@ fn render(args: RenderArgs) -> Result<()> {
     let outputs: Vec<PathBuf> = args.output.iter().chain(args.png.iter()).cloned().collect();
     let exr_path = match (&args.output, &args.png) {
         (None, None) => Some(PathBuf::from(format!(
-            "{}.exr",
+            "{}{}.exr",
             args.scene
                 .file_stem()
                 .map(|s| s.to_string_lossy())
+                .unwrap_or_default(),
+            args.part
+                .map(|p| format!(".part{}of{}", p.index, p.count))
                 .unwrap_or_default()
         ))),
         (o, _) => o.clone(),
@@ -320,8 +374,30 @@ fn render(args: RenderArgs) -> Result<()> {
         time_limit: args.time.map(Duration::from_secs_f64),
         seed: args.seed,
         pass_spp: 1,
+        part: args.part.unwrap_or(Part::WHOLE),
+        layers: film_layers(&args.aov),
     };
-    let total = width as u64 * height as u64 * settings.spp.min(1 << 20) as u64;
+    let scene_bytes = std::fs::read(&args.scene)
+        .with_context(|| format!("{}: cannot read", args.scene.display()))?;
+    let mut info = image_io::RenderInfo {
+        scene_hash: image_io::file_hash(&scene_bytes),
+        settings: format!(
+            "camera {} {camera:?}; sky {:?}; triangle sampling {}",
+            args.camera,
+            args.sky,
+            match sampling {
+                TriangleSampling::SolidAngle => "solid-angle",
+                TriangleSampling::Area => "area",
+            }
+        ),
+        ..image_io::RenderInfo::new(
+            args.scene.display().to_string(),
+            settings.spp,
+            args.seed,
+            strategy,
+        )
+    };
+    let total = width as u64 * height as u64 * settings.part.samples(settings.spp).len() as u64;
     let bar = if args.quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -347,22 +423,28 @@ fn render(args: RenderArgs) -> Result<()> {
     bar.finish_and_clear();
 
     let (w, h) = (film.width as usize, film.height as usize);
-    let mean = film.mean();
-    if let Some(p) = &exr_path {
-        let mut layers: Vec<(&str, Vec<Vec3>)> = Vec::new();
-        if args.aov.contains(&Aov::Techniques) {
-            layers.push(("light", film.technique(LIGHT, true)));
-            layers.push(("bsdf", film.technique(BSDF, true)));
-            layers.push(("light_unweighted", film.technique(LIGHT, false)));
-            layers.push(("bsdf_unweighted", film.technique(BSDF, false)));
+    info.render_time = seconds;
+    if let Some(part) = args.part {
+        let expected = part.samples(settings.spp);
+        if film.samples() != expected {
+            bail!(
+                "interrupted after samples {:?} of {expected:?}: part {}/{} was not written (run it again)",
+                film.samples(),
+                part.index,
+                part.count
+            );
         }
-        if args.aov.contains(&Aov::Variance) {
-            layers.push(("variance", film.variance_of_mean()));
+        if let Some(p) = &exr_path {
+            veach::partial::write_partial(p, &film, &info, part)?;
         }
-        image_io::write_exr(p, w, h, &mean, &layers, film.spp)?;
-    }
-    if let Some(p) = &args.png {
-        image_io::write_png(p, w, h, &mean, args.exposure)?;
+    } else {
+        info.spp = film.spp;
+        if let Some(p) = &exr_path {
+            image_io::write_film_exr(p, &film, &info)?;
+        }
+        if let Some(p) = &args.png {
+            image_io::write_png(p, w, h, &film.mean(), args.exposure)?;
+        }
     }
     let samples = film.spp as f64 * (w * h) as f64;
     let rays_per_sample = 1.0
@@ -375,8 +457,16 @@ fn render(args: RenderArgs) -> Result<()> {
             Strategy::OneSample { .. } => 1.0,
         };
     eprintln!(
-        "veach: {} {}x{} {} spp in {:.2} s (load {:.2} s, bvh {:.3} s): {:.2} M samples/s, ≤ {:.2} M rays/s, {} non-finite samples discarded",
+        "veach: {}{} {}x{} {} spp in {:.2} s (load {:.2} s, bvh {:.3} s): {:.2} M samples/s, ≤ {:.2} M rays/s, {} non-finite samples discarded{}",
         args.scene.display(),
+        args.part
+            .map(|p| format!(
+                " part {}/{} (samples {:?})",
+                p.index,
+                p.count,
+                film.samples()
+            ))
+            .unwrap_or_default(),
         w,
         h,
         film.spp,
@@ -385,7 +475,43 @@ fn render(args: RenderArgs) -> Result<()> {
         traced.build_time.as_secs_f64(),
         samples / seconds / 1e6,
         samples * rays_per_sample / seconds / 1e6,
-        film.nonfinite()
+        film.nonfinite(),
+        out_of_range_note(film.out_of_range())
+    );
+    Ok(())
+}
+
+/// The summary's note on samples beyond the film's fixed-point range (none, normally).
+fn out_of_range_note(n: u64) -> String {
+    if n == 0 {
+        String::new()
+    } else {
+        format!(
+            ", {n} samples beyond the film's range (|value| ≥ {:e}) discarded",
+            veach_integrator::fixed::LIMIT
+        )
+    }
+}
+
+fn merge(parts: Vec<PathBuf>, output: PathBuf, png: Option<PathBuf>, exposure: f32) -> Result<()> {
+    let start = Instant::now();
+    let (film, info) = veach::partial::merge_partials(&parts)?;
+    image_io::write_film_exr(&output, &film, &info)?;
+    if let Some(p) = &png {
+        let (w, h) = (film.width as usize, film.height as usize);
+        image_io::write_png(p, w, h, &film.mean(), exposure)?;
+    }
+    eprintln!(
+        "veach: merged {} parts of {}: {}x{} {} spp ({:.2} s of rendering) in {:.2} s, {} non-finite samples discarded{}",
+        parts.len(),
+        info.scene,
+        film.width,
+        film.height,
+        film.spp,
+        info.render_time,
+        start.elapsed().as_secs_f64(),
+        film.nonfinite(),
+        out_of_range_note(film.out_of_range())
     );
     Ok(())
 }
@@ -422,6 +548,12 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render(args),
         Command::Info { scene, sky } => info(scene, sky),
+        Command::Merge {
+            parts,
+            output,
+            png,
+            exposure,
+        } => merge(parts, output, png, exposure),
         Command::Compare { a, b, json } => compare(a, b, json),
     };
     match result {

@@ -276,6 +276,7 @@ fn render_8x8(scene: Scene) -> Result<Option<String>, String> {
         pass_spp: 4,
         seed: 7,
         time_limit: None,
+        ..Default::default()
     };
     let strategy = Strategy::Multi {
         weight: WeightKind::Balance,

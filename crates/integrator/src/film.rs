@@ -577,7 +577,7 @@ impl Film {
             squares.len(),
             if layers.variance { 3 * n } else { 0 },
         )?;
-        let spp = samples.end.checked_sub(samples.start).unwrap_or(0);
+        let spp = samples.end.saturating_sub(samples.start);
         for (i, c) in counts.iter().enumerate() {
             let (x, y) = ((i % width as usize) as u32, (i / width as usize) as u32);
             if c.received() != spp as u64 {

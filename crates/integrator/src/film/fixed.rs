@@ -276,7 +276,7 @@ mod tests {
             let sq = U256::square(x as i128);
             let a2 = (a & 0xffff_ffff) * (a & 0xffff_ffff);
             let expect = U256 { lo: 1, hi: a2 }.wrapping_add(U256 {
-                lo: ((a & 0xffff_ffff) << 65) & u128::MAX,
+                lo: (a & 0xffff_ffff) << 65,
                 hi: (a & 0xffff_ffff) >> 63,
             });
             assert_eq!(sq, expect);
