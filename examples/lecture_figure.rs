@@ -38,7 +38,7 @@ use std::time::Instant;
 use veach::TracedScene;
 use veach::image_io::{tonemap, write_exr};
 use veach::integrator::{
-    BSDF, Balance, DirectLighting, Film, LIGHT, PinholeCamera, RenderSettings, render,
+    Balance, DirectLighting, Film, PinholeCamera, RenderSettings, Technique, render,
 };
 use veach::scene::{LoadOptions, load};
 
@@ -233,14 +233,14 @@ fn main() -> Result<()> {
             file: "mis_w1_bsdf",
             title: "W1 × BRDF SAMPLING".into(),
             subtitle: format!("PART OF MIS, {:.2} S", mis.seconds),
-            pixels: mis.film.technique(BSDF, true),
+            pixels: mis.film.technique(Technique::Bsdf, true),
             spp: mis.film.spp,
         },
         Panel {
             file: "mis_w2_light",
             title: "W2 × LIGHT SAMPLING".into(),
             subtitle: format!("PART OF MIS, {:.2} S", mis.seconds),
-            pixels: mis.film.technique(LIGHT, true),
+            pixels: mis.film.technique(Technique::Light, true),
             spp: mis.film.spp,
         },
     ];

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use veach::TracedScene;
 use veach::image_io;
 use veach_integrator::{
-    BSDF, LIGHT, PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy,
+    PinholeCamera, RenderSettings, Strategy, Technique, WeightKind, render_strategy,
     replay_strategy,
 };
 use veach_scene::{LoadOptions, TriangleSampling};
@@ -257,11 +257,11 @@ fn render(args: RenderArgs) -> Result<()> {
         println!("direct: {}", r.direct.radiance);
         println!(
             "  light technique: weighted {} unweighted {}",
-            r.direct.weighted[LIGHT], r.direct.unweighted[LIGHT]
+            r.direct.weighted.light, r.direct.unweighted.light
         );
         println!(
             "  bsdf technique:  weighted {} unweighted {}",
-            r.direct.weighted[BSDF], r.direct.unweighted[BSDF]
+            r.direct.weighted.bsdf, r.direct.unweighted.bsdf
         );
         let total = r.emitted + r.direct.radiance;
         println!(
@@ -351,10 +351,10 @@ fn render(args: RenderArgs) -> Result<()> {
     if let Some(p) = &exr_path {
         let mut layers: Vec<(&str, Vec<Vec3>)> = Vec::new();
         if args.aov.contains(&Aov::Techniques) {
-            layers.push(("light", film.technique(LIGHT, true)));
-            layers.push(("bsdf", film.technique(BSDF, true)));
-            layers.push(("light_unweighted", film.technique(LIGHT, false)));
-            layers.push(("bsdf_unweighted", film.technique(BSDF, false)));
+            layers.push(("light", film.technique(Technique::Light, true)));
+            layers.push(("bsdf", film.technique(Technique::Bsdf, true)));
+            layers.push(("light_unweighted", film.technique(Technique::Light, false)));
+            layers.push(("bsdf_unweighted", film.technique(Technique::Bsdf, false)));
         }
         if args.aov.contains(&Aov::Variance) {
             layers.push(("variance", film.variance_of_mean()));

@@ -74,14 +74,27 @@ use glam::{DVec3, Vec3};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::time::Instant;
-use veach::accel::{offset_ray_origin, spawn_ray_to};
 use veach::bsdf::{Bsdf, GgxMetalRough, Lambert, Ward};
 use veach::integrator::{
-    ArithmeticMean, BSDF, Balance, Cutoff, DirectEstimate, DirectLighting, DirectScene, Maximum,
-    MisWeight, OneSampleMis, Power, ShadingContext,
+    ArithmeticMean, Balance, Cutoff, Densities, DirectEstimate, DirectLighting, DirectScene,
+    Maximum, MisWeight, OneSampleMis, PerTechnique, Power, ShadingContext, Technique,
+    bsdf_technique_sample, light_technique_sample,
 };
-use veach::lights::{ConstantEnvironment, LightPdf, PointLight, ShadingPoint, TriangleSampling};
-use veach::sampling::Pcg32;
+use veach::lights::{ConstantEnvironment, LightPdf, PointLight, TriangleSampling};
+use veach::sampling::{Draw, Pcg32, PdfSolidAngle, Sampler};
+
+/// A sampler that answers every 1-D draw with `.0` and every 2-D draw with `.1`: the
+/// quadrature's own numbers fed to the estimators' technique functions.
+struct Fixed(f32, glam::Vec2);
+
+impl Sampler for Fixed {
+    fn sample_1d(&mut self, _: Draw) -> f32 {
+        self.0
+    }
+    fn sample_2d(&mut self, _: Draw) -> glam::Vec2 {
+        self.1
+    }
+}
 
 /// Estimates per strategy per cell.
 const N: usize = 16_384;
@@ -363,14 +376,21 @@ impl Strat {
         }
     }
 
-    /// The MIS weight of technique `t` that the estimator computes for `q = [n_L p_L, n_B p_B]`.
-    fn weight(self, t: usize, q: [f32; 2], n: [f32; 2]) -> f32 {
+    /// The MIS weight of technique `t` (0 light, 1 BSDF) that the estimator computes for the
+    /// densities `p = [p_L, p_B]` and counts `n`.
+    fn weight(self, t: usize, p: [f32; 2], n: [f32; 2]) -> f32 {
+        let t = Technique::ALL[t];
+        let d = Densities {
+            light: LightPdf::SolidAngle(PdfSolidAngle(p[0])),
+            bsdf: PdfSolidAngle(p[1]),
+        };
+        let n = PerTechnique::new(n[0], n[1]);
         match self {
-            Strat::Mean => ArithmeticMean.weight(t, &q, &n),
-            Strat::Power => Power::default().weight(t, &q, &n),
-            Strat::Max => Maximum.weight(t, &q, &n),
-            Strat::Cutoff => Cutoff::default().weight(t, &q, &n),
-            _ => Balance.weight(t, &q, &n),
+            Strat::Mean => ArithmeticMean.weight(t, &d, &n),
+            Strat::Power => Power::default().weight(t, &d, &n),
+            Strat::Max => Maximum.weight(t, &d, &n),
+            Strat::Cutoff => Cutoff::default().weight(t, &d, &n),
+            _ => Balance.weight(t, &d, &n),
         }
     }
 
@@ -495,74 +515,31 @@ struct Quadrature {
 /// selection × `sample_li` with the estimator's shadow ray, BSDF technique = `Bsdf::sample`
 /// and the emitter the ray finds (or the environment), exactly as the estimator does.
 fn quadrature(scene: &TestScene, sc: &ShadingContext, draws: usize, seed: u64) -> Quadrature {
-    let sp = ShadingPoint { p: sc.p, n: sc.ng };
-    let wo_l = sc.frame.to_local(sc.wo);
-    let lights = scene.lights();
-    let sampler = scene.light_sampler();
-    let f_cos = |wi: Vec3| -> f64 {
-        if wi.dot(sc.ng) <= 0.0 {
-            return 0.0;
-        }
-        let wl = sc.frame.to_local(wi);
-        lum(sc.bsdf.eval(wo_l, wl)) * wl.z.max(0.0) as f64
-    };
+    // The mixture's directions come from the estimators' own technique functions, fed the
+    // quadrature's numbers; the integrand g = lum(f cos L V) is recovered from each sample's
+    // value times its own density.
     let light_branch = |u0: f32, u: glam::Vec2| -> Option<QSample> {
-        let (idx, pmf) = sampler.sample(u0)?;
-        let ls = lights[idx].sample_li(&sp, u)?;
-        let LightPdf::SolidAngle(p) = ls.pdf else {
+        let s = light_technique_sample(scene, sc, &mut Fixed(u0, u), 0, 1)?;
+        let LightPdf::SolidAngle(p_l) = s.densities.light else {
             return None;
         };
-        let visible = if ls.distance.is_finite() {
-            let ng_light = (ls.n != Vec3::ZERO).then_some(ls.n);
-            let (o, d, t_max) = spawn_ray_to(sc.p, sc.ng, ls.p, ng_light);
-            !scene.occluded(o, d, t_max)
-        } else {
-            !scene.occluded(offset_ray_origin(sc.p, sc.ng, ls.wi), ls.wi, f32::INFINITY)
-        };
-        let p_b = sc.bsdf.pdf(wo_l, sc.frame.to_local(ls.wi)).value() as f64;
-        let g = if visible {
-            lum(ls.li) * f_cos(ls.wi)
-        } else {
-            0.0
-        };
         Some(QSample {
-            p_l: (p.value() * pmf) as f64,
-            p_b,
-            g,
+            p_l: p_l.value() as f64,
+            p_b: s.densities.bsdf.value() as f64,
+            g: lum(s.value) * p_l.value() as f64,
         })
     };
     let bsdf_branch = |uc: f32, u: glam::Vec2| -> Option<QSample> {
-        let bs = sc.bsdf.sample(wo_l, uc, u)?;
-        let wi = sc.frame.to_world(bs.wi);
-        let p_b = bs.pdf.value() as f64;
-        if wi.dot(sc.ng) <= 0.0 {
-            return Some(QSample {
-                p_l: 0.0,
-                p_b,
-                g: 0.0,
-            });
-        }
-        let (le, p_l) = match scene.intersect(offset_ray_origin(sc.p, sc.ng, wi), wi) {
-            Some(hit) => match hit.light {
-                Some(l) => (
-                    lights[l as usize].le(hit.p, hit.ng, -wi),
-                    lights[l as usize].pdf_li(&sp, wi, hit.p).value() * sampler.pmf(l as usize),
-                ),
-                None => (Vec3::ZERO, 0.0),
-            },
-            None => match scene.environment() {
-                Some(e) => (
-                    lights[e as usize].le(sc.p + wi, Vec3::ZERO, -wi),
-                    lights[e as usize].pdf_li(&sp, wi, sc.p + wi).value() * sampler.pmf(e as usize),
-                ),
-                None => (Vec3::ZERO, 0.0),
-            },
+        let s = bsdf_technique_sample(scene, sc, &mut Fixed(uc, u), 0, 1)?;
+        let p_b = s.densities.bsdf.value() as f64;
+        let p_l = match s.densities.light {
+            LightPdf::SolidAngle(p) => p.value() as f64,
+            LightPdf::Delta => unreachable!("a BSDF sample never has a delta light density"),
         };
-        let g = if p_l > 0.0 { lum(le) * f_cos(wi) } else { 0.0 };
         Some(QSample {
-            p_l: p_l as f64,
+            p_l,
             p_b,
-            g,
+            g: lum(s.value) * p_b,
         })
     };
     let mut rng = Pcg32::for_sample(seed, 0xF0_2E16, 0);
@@ -660,8 +637,8 @@ impl Quadrature {
                             return 0.0;
                         }
                         let n = s.counts().unwrap();
-                        let q = [(n[0] * x.p_l) as f32, (n[1] * x.p_b) as f32];
-                        let w = s.weight(t, q, [n[0] as f32, n[1] as f32]) as f64;
+                        let p = [x.p_l as f32, x.p_b as f32];
+                        let w = s.weight(t, p, [n[0] as f32, n[1] as f32]) as f64;
                         w * x.g / p_t
                     }
                 }
@@ -819,10 +796,10 @@ impl Cell {
 fn check_estimate(e: &DirectEstimate, delta: bool, behind: bool, s: Strat) -> Option<String> {
     let parts = [
         ("radiance", e.radiance),
-        ("weighted[L]", e.weighted[0]),
-        ("weighted[B]", e.weighted[1]),
-        ("unweighted[L]", e.unweighted[0]),
-        ("unweighted[B]", e.unweighted[1]),
+        ("weighted[L]", e.weighted.light),
+        ("weighted[B]", e.weighted.bsdf),
+        ("unweighted[L]", e.unweighted.light),
+        ("unweighted[B]", e.unweighted.bsdf),
     ];
     for (name, v) in parts {
         if !v.is_finite() || v.min_element() < 0.0 {
@@ -833,10 +810,10 @@ fn check_estimate(e: &DirectEstimate, delta: bool, behind: bool, s: Strat) -> Op
         }
     }
     if delta {
-        if e.weighted[BSDF] != Vec3::ZERO || e.unweighted[BSDF] != Vec3::ZERO {
+        if e.weighted.bsdf != Vec3::ZERO || e.unweighted.bsdf != Vec3::ZERO {
             return Some(format!(
                 "delta light: the BSDF technique contributed {:?} / {:?}",
-                e.weighted[BSDF], e.unweighted[BSDF]
+                e.weighted.bsdf, e.unweighted.bsdf
             ));
         }
         if s.is_bsdf_only() && e.radiance != Vec3::ZERO {

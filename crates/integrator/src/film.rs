@@ -1,6 +1,7 @@
 //! The film: per-pixel running statistics of the samples.
 
 use crate::estimator::DirectEstimate;
+use crate::technique::{PerTechnique, Technique};
 use glam::Vec3;
 
 /// Running statistics of one pixel's samples: Welford's mean and sum of squared deviations of
@@ -13,10 +14,10 @@ pub struct PixelStats {
     pub mean: Vec3,
     /// Σ (x − mean)² per channel.
     pub m2: Vec3,
-    /// Mean of each technique's weighted contribution ([`crate::LIGHT`], [`crate::BSDF`]).
-    pub weighted: [Vec3; 2],
+    /// Mean of each technique's weighted contribution.
+    pub weighted: PerTechnique<Vec3>,
     /// Mean of each technique's unweighted estimate.
-    pub unweighted: [Vec3; 2],
+    pub unweighted: PerTechnique<Vec3>,
     /// Samples discarded because some value was NaN or infinite.
     pub nonfinite: u32,
 }
@@ -29,8 +30,9 @@ impl PixelStats {
     pub fn add(&mut self, emitted: Vec3, direct: &DirectEstimate) {
         let x = emitted + direct.radiance;
         let finite = x.is_finite()
-            && direct.weighted.iter().all(|v| v.is_finite())
-            && direct.unweighted.iter().all(|v| v.is_finite());
+            && Technique::ALL
+                .iter()
+                .all(|&t| direct.weighted[t].is_finite() && direct.unweighted[t].is_finite());
         if !finite {
             self.nonfinite += 1;
             return;
@@ -40,9 +42,10 @@ impl PixelStats {
         let delta = x - self.mean;
         self.mean += delta * inv;
         self.m2 += delta * (x - self.mean);
-        for t in 0..2 {
-            self.weighted[t] += (direct.weighted[t] - self.weighted[t]) * inv;
-            self.unweighted[t] += (direct.unweighted[t] - self.unweighted[t]) * inv;
+        for t in Technique::ALL {
+            let (w, u) = (self.weighted[t], self.unweighted[t]);
+            self.weighted[t] = w + (direct.weighted[t] - w) * inv;
+            self.unweighted[t] = u + (direct.unweighted[t] - u) * inv;
         }
     }
 
@@ -98,7 +101,7 @@ impl Film {
     }
 
     /// A technique layer: `weighted` selects wᵢ f/pᵢ, else the unweighted f/pᵢ.
-    pub fn technique(&self, technique: usize, weighted: bool) -> Vec<Vec3> {
+    pub fn technique(&self, technique: Technique, weighted: bool) -> Vec<Vec3> {
         self.pixels
             .iter()
             .map(|p| {

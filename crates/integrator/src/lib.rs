@@ -18,14 +18,21 @@ mod estimator;
 mod film;
 mod render;
 mod scene;
+mod shading;
+mod technique;
 mod weight;
 
 pub use camera::PinholeCamera;
-pub use estimator::{BSDF, DirectEstimate, DirectLighting, LIGHT, OneSampleMis, ShadingContext};
+pub use estimator::{DirectEstimate, DirectLighting, OneSampleMis};
 pub use film::{Film, PixelStats};
 pub use render::{
     DirectEstimator, Progress, RenderSettings, SampleReplay, Strategy, WithEstimator, render,
     render_strategy, replay_sample, replay_strategy,
 };
 pub use scene::{DirectScene, SurfaceHit, SurfaceMaterial};
+pub use shading::ShadingContext;
+pub use technique::{
+    BsdfTechniqueSample, Densities, LightTechniqueSample, PerTechnique, Technique,
+    bsdf_technique_sample, light_technique_sample,
+};
 pub use weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};

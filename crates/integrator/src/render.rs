@@ -1,49 +1,50 @@
 //! The tile renderer: rayon over tiles, one random stream per (pixel, sample).
 
 use crate::camera::PinholeCamera;
-use crate::estimator::{DirectEstimate, DirectLighting, OneSampleMis, ShadingContext};
+use crate::estimator::{DirectEstimate, DirectLighting, OneSampleMis};
 use crate::film::{Film, PixelStats};
 use crate::scene::{DirectScene, SurfaceHit};
+use crate::shading::ShadingContext;
 use crate::weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};
 use glam::Vec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
-use veach_sampling::Pcg32;
+use veach_sampling::{Draw, IndependentSampler, PixelSampler, SampleKey, Sampler, dims};
 
 /// Something that estimates direct lighting at a shading point: [`DirectLighting`] or
 /// [`OneSampleMis`], each monomorphised over its weight.
 pub trait DirectEstimator: Sync {
-    /// One estimate at `sc`, drawing random numbers from `rng`.
-    fn estimate<S: DirectScene>(
+    /// One estimate at `sc`, drawing its sample points from `sampler`.
+    fn estimate<S: DirectScene, R: Sampler>(
         &self,
         scene: &S,
         sc: &ShadingContext,
-        rng: &mut Pcg32,
+        sampler: &mut R,
     ) -> DirectEstimate;
 }
 
 impl<W: MisWeight> DirectEstimator for DirectLighting<W> {
     #[inline]
-    fn estimate<S: DirectScene>(
+    fn estimate<S: DirectScene, R: Sampler>(
         &self,
         scene: &S,
         sc: &ShadingContext,
-        rng: &mut Pcg32,
+        sampler: &mut R,
     ) -> DirectEstimate {
-        DirectLighting::estimate(self, scene, sc, rng)
+        DirectLighting::estimate(self, scene, sc, sampler)
     }
 }
 
 impl<W: MisWeight> DirectEstimator for OneSampleMis<W> {
     #[inline]
-    fn estimate<S: DirectScene>(
+    fn estimate<S: DirectScene, R: Sampler>(
         &self,
         scene: &S,
         sc: &ShadingContext,
-        rng: &mut Pcg32,
+        sampler: &mut R,
     ) -> DirectEstimate {
-        OneSampleMis::estimate(self, scene, sc, rng)
+        OneSampleMis::estimate(self, scene, sc, sampler)
     }
 }
 
@@ -138,7 +139,7 @@ pub struct SampleReplay {
 
 /// One pixel sample: camera ray, emitted radiance seen directly, direct lighting at the hit.
 #[inline]
-fn pixel_sample<S: DirectScene, E: DirectEstimator>(
+fn pixel_sample<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
     scene: &S,
     camera: &PinholeCamera,
     estimator: &E,
@@ -147,9 +148,15 @@ fn pixel_sample<S: DirectScene, E: DirectEstimator>(
     y: u32,
     s: u32,
 ) -> SampleReplay {
-    let pixel = y as u64 * settings.width as u64 + x as u64;
-    let mut rng = Pcg32::for_sample(settings.seed, pixel, s as u64);
-    let jitter = rng.next_2d();
+    let mut sampler = P::for_sample(&SampleKey {
+        seed: settings.seed,
+        x,
+        y,
+        width: settings.width,
+        height: settings.height,
+        index: s,
+    });
+    let jitter = sampler.sample_2d(Draw::once(dims::CAMERA));
     let dir = camera.direction(
         x as f32 + jitter.x,
         y as f32 + jitter.y,
@@ -177,12 +184,12 @@ fn pixel_sample<S: DirectScene, E: DirectEstimator>(
     }
     let material = scene.surface(&hit);
     let sc = ShadingContext::new(&hit, -dir, material.bsdf, material.ns);
-    out.direct = estimator.estimate(scene, &sc, &mut rng);
+    out.direct = estimator.estimate(scene, &sc, &mut sampler);
     out
 }
 
 /// Recomputes pixel sample `sample` of pixel (`x`, `y`) exactly as [`render`] computes it
-/// (same random stream), for debugging a bad pixel in isolation — under a debugger, or by
+/// (same sample points), for debugging a bad pixel in isolation — under a debugger, or by
 /// printing the replay — as pbrt-v4's `--debugstart` does.
 pub fn replay_sample<S: DirectScene, E: DirectEstimator>(
     scene: &S,
@@ -193,12 +200,12 @@ pub fn replay_sample<S: DirectScene, E: DirectEstimator>(
     y: u32,
     sample: u32,
 ) -> SampleReplay {
-    pixel_sample(scene, camera, estimator, settings, x, y, sample)
+    pixel_sample::<IndependentSampler, _, _>(scene, camera, estimator, settings, x, y, sample)
 }
 
 /// Renders `scene` through `camera` with `estimator`. The image is a pure function of the
 /// scene, camera, estimator and settings (seed, size, spp): every (pixel, sample) has its own
-/// random stream ([`Pcg32::for_sample`]) and every pixel accumulates its samples in sample
+/// sampler ([`PixelSampler::for_sample`]) and every pixel accumulates its samples in sample
 /// order, so any thread count, tile order or pass size gives bitwise the same film.
 ///
 /// Stops early after a whole pass if `settings.time_limit` has passed or `cancel` is set; the
@@ -242,7 +249,7 @@ pub fn render<S: DirectScene, E: DirectEstimator>(
                 for i in 0..tile.w {
                     let stats = &mut tile.pixels[(j * tile.w + i) as usize];
                     for s in spp_done..s1 {
-                        let r = pixel_sample(
+                        let r = pixel_sample::<IndependentSampler, _, _>(
                             scene,
                             camera,
                             estimator,

@@ -1,20 +1,58 @@
 //! MIS weighting functions (Veach & Guibas 1995; Veach 1997, ch. 9).
 //!
-//! A weight is asked for technique `i` at a sample x drawn by technique `i`, given for every
-//! technique k the value `q[k] = n_k p_k(x)` (multi-sample model: n_k samples from technique k)
-//! or `q[k] = c_k p_k(x)` (one-sample model: technique k chosen with probability c_k), all
-//! densities in the same measure, and `n[k]` (the sample counts, or the c_k).
+//! A weight is asked for technique `i` at a sample x drawn by technique `i`, given the densities
+//! of x under every technique ([`Densities`]: the light technique's as a [`LightPdf`], the BSDF
+//! technique's as a [`PdfSolidAngle`]) and the sample counts `n_k` (multi-sample model: n_k
+//! samples from technique k) or technique probabilities `c_k` (one-sample model). The heuristics
+//! are functions of the effective densities `q_k = n_k p_k(x)` ([`Densities::effective`]); they
+//! are written for any number of techniques (the `*_q` functions) and applied to the two of
+//! direct lighting.
 //!
 //! The combined estimator `F = Σᵢ 1/nᵢ Σⱼ wᵢ(Xᵢⱼ) f(Xᵢⱼ)/pᵢ(Xᵢⱼ)` is unbiased if and only if
 //! `Σᵢ wᵢ(x) = 1` wherever f(x) ≠ 0, and `wᵢ(x) = 0` wherever `pᵢ(x) = 0` (Veach 1997, eq. 9.3).
 //! Every weight here satisfies both for any `q` with at least one positive entry; an infinite
-//! `q[k]` (a technique whose density is a Dirac at x) takes the whole weight, shared equally
-//! among infinite entries.
+//! `q[k]` (a technique whose density is a Dirac at x: [`LightPdf::Delta`]) takes the whole
+//! weight, shared equally among infinite entries.
+//!
+//! ## State
+//! A weight is a small `Copy` value asked through `&self`, so a weight with state is a value
+//! with fields: a renderer that wants per-pixel weights (e.g. optimal MIS coefficients
+//! estimated from earlier passes) builds one value per pixel, and a path tracer asks the same
+//! value at every vertex with that vertex's densities and counts.
 
-/// A multiple-importance-sampling weighting function for any number of techniques.
+use crate::technique::{Densities, PerTechnique, Technique};
+#[cfg(doc)]
+use veach_lights::LightPdf;
+#[cfg(doc)]
+use veach_sampling::PdfSolidAngle;
+
+/// A multiple-importance-sampling weighting function.
 pub trait MisWeight: Copy + Send + Sync {
-    /// The weight of technique `i` at a sample with `q[k] = n_k p_k(x)` and counts `n[k]`.
-    fn weight(&self, i: usize, q: &[f32], n: &[f32]) -> f32;
+    /// The weight of technique `technique` at a sample it drew, whose densities under both
+    /// techniques are `densities`, with sample counts (or one-sample probabilities) `n`.
+    fn weight(&self, technique: Technique, densities: &Densities, n: &PerTechnique<f32>) -> f32;
+}
+
+/// The index of a technique in the `q` and `n` arrays of the `*_q` functions.
+#[inline]
+fn slot(t: Technique) -> usize {
+    match t {
+        Technique::Light => 0,
+        Technique::Bsdf => 1,
+    }
+}
+
+/// Implements [`MisWeight`] for a weight through its k-technique form `$q(&self, i, q, n)`.
+macro_rules! two_technique_weight {
+    ($t:ty) => {
+        impl MisWeight for $t {
+            #[inline]
+            fn weight(&self, technique: Technique, d: &Densities, n: &PerTechnique<f32>) -> f32 {
+                let q = d.effective(n);
+                self.weight_q(slot(technique), &q, &[n.light, n.bsdf])
+            }
+        }
+    };
 }
 
 /// Shared handling of the degenerate cases: q[i] = 0 gives 0; infinite entries take the
@@ -41,9 +79,13 @@ fn degenerate(i: usize, q: &[f32]) -> Option<f32> {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ArithmeticMean;
 
-impl MisWeight for ArithmeticMean {
+two_technique_weight!(ArithmeticMean);
+
+impl ArithmeticMean {
+    /// The weight of technique `i` given the effective densities `q[k] = n_k p_k` of all
+    /// techniques and the counts `n[k]`.
     #[inline]
-    fn weight(&self, i: usize, q: &[f32], n: &[f32]) -> f32 {
+    pub fn weight_q(&self, i: usize, q: &[f32], n: &[f32]) -> f32 {
         if let Some(w) = degenerate(i, q) {
             return w;
         }
@@ -62,9 +104,13 @@ impl MisWeight for ArithmeticMean {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Balance;
 
-impl MisWeight for Balance {
+two_technique_weight!(Balance);
+
+impl Balance {
+    /// The weight of technique `i` given the effective densities `q[k] = n_k p_k` of all
+    /// techniques and the counts `n[k]`.
     #[inline]
-    fn weight(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
+    pub fn weight_q(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
         if let Some(w) = degenerate(i, q) {
             return w;
         }
@@ -86,9 +132,13 @@ impl Default for Power {
     }
 }
 
-impl MisWeight for Power {
+two_technique_weight!(Power);
+
+impl Power {
+    /// The weight of technique `i` given the effective densities `q[k] = n_k p_k` of all
+    /// techniques and the counts `n[k]`.
     #[inline]
-    fn weight(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
+    pub fn weight_q(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
         if let Some(w) = degenerate(i, q) {
             return w;
         }
@@ -116,9 +166,13 @@ impl MisWeight for Power {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Maximum;
 
-impl MisWeight for Maximum {
+two_technique_weight!(Maximum);
+
+impl Maximum {
+    /// The weight of technique `i` given the effective densities `q[k] = n_k p_k` of all
+    /// techniques and the counts `n[k]`.
     #[inline]
-    fn weight(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
+    pub fn weight_q(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
         if let Some(w) = degenerate(i, q) {
             return w;
         }
@@ -145,9 +199,13 @@ impl Default for Cutoff {
     }
 }
 
-impl MisWeight for Cutoff {
+two_technique_weight!(Cutoff);
+
+impl Cutoff {
+    /// The weight of technique `i` given the effective densities `q[k] = n_k p_k` of all
+    /// techniques and the counts `n[k]`.
     #[inline]
-    fn weight(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
+    pub fn weight_q(&self, i: usize, q: &[f32], _n: &[f32]) -> f32 {
         if let Some(w) = degenerate(i, q) {
             return w;
         }
@@ -239,7 +297,7 @@ mod tests {
     use super::*;
     use veach_sampling::Pcg32;
 
-    fn check_partition_of_unity<W: MisWeight>(w: W, name: &str) {
+    fn check_partition_of_unity(w: impl Fn(usize, &[f32], &[f32]) -> f32, name: &str) {
         let mut rng = Pcg32::new(77, 1);
         let special = [0.0f32, f32::INFINITY, 1e-30, 1e30, f32::MIN_POSITIVE];
         for trial in 0..20_000 {
@@ -258,7 +316,7 @@ mod tests {
                 q[0] = rng.next_f32() + 1e-3;
             }
             let n: Vec<f32> = (0..k).map(|_| 1.0 + (rng.next_u32() % 4) as f32).collect();
-            let ws: Vec<f32> = (0..k).map(|i| w.weight(i, &q, &n)).collect();
+            let ws: Vec<f32> = (0..k).map(|i| w(i, &q, &n)).collect();
             let sum: f32 = ws.iter().sum();
             assert!(
                 (sum - 1.0).abs() < 1e-5,
@@ -281,25 +339,28 @@ mod tests {
 
     #[test]
     fn every_weight_is_a_partition_of_unity() {
-        check_partition_of_unity(ArithmeticMean, "mean");
-        check_partition_of_unity(Balance, "balance");
-        check_partition_of_unity(Power::default(), "power 2");
-        check_partition_of_unity(Power { beta: 3.5 }, "power 3.5");
-        check_partition_of_unity(Maximum, "max");
-        check_partition_of_unity(Cutoff::default(), "cutoff 0.1");
-        check_partition_of_unity(Cutoff { alpha: 1.0 }, "cutoff 1");
+        check_partition_of_unity(|i, q, n| ArithmeticMean.weight_q(i, q, n), "mean");
+        check_partition_of_unity(|i, q, n| Balance.weight_q(i, q, n), "balance");
+        check_partition_of_unity(|i, q, n| Power::default().weight_q(i, q, n), "power 2");
+        check_partition_of_unity(|i, q, n| Power { beta: 3.5 }.weight_q(i, q, n), "power 3.5");
+        check_partition_of_unity(|i, q, n| Maximum.weight_q(i, q, n), "max");
+        check_partition_of_unity(|i, q, n| Cutoff::default().weight_q(i, q, n), "cutoff 0.1");
+        check_partition_of_unity(
+            |i, q, n| Cutoff { alpha: 1.0 }.weight_q(i, q, n),
+            "cutoff 1",
+        );
     }
 
     #[test]
     fn closed_form_values() {
         let q = [1.0, 3.0];
         let n = [1.0, 1.0];
-        assert_eq!(Balance.weight(0, &q, &n), 0.25);
-        assert_eq!(Power::default().weight(0, &q, &n), 0.1);
-        assert_eq!(Maximum.weight(1, &q, &n), 1.0);
-        assert_eq!(Cutoff { alpha: 0.5 }.weight(0, &q, &n), 0.0);
-        assert_eq!(Cutoff { alpha: 0.2 }.weight(0, &q, &n), 0.25);
-        assert_eq!(ArithmeticMean.weight(0, &q, &[3.0, 1.0]), 0.75);
+        assert_eq!(Balance.weight_q(0, &q, &n), 0.25);
+        assert_eq!(Power::default().weight_q(0, &q, &n), 0.1);
+        assert_eq!(Maximum.weight_q(1, &q, &n), 1.0);
+        assert_eq!(Cutoff { alpha: 0.5 }.weight_q(0, &q, &n), 0.0);
+        assert_eq!(Cutoff { alpha: 0.2 }.weight_q(0, &q, &n), 0.25);
+        assert_eq!(ArithmeticMean.weight_q(0, &q, &[3.0, 1.0]), 0.75);
         assert_eq!("power:3".parse::<WeightKind>(), Ok(WeightKind::Power(3.0)));
         assert!("power:-1".parse::<WeightKind>().is_err());
         assert!("bogus".parse::<WeightKind>().is_err());

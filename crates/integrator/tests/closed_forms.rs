@@ -12,7 +12,7 @@ use veach_integrator::{PinholeCamera, RenderSettings, Strategy, WeightKind, rend
 use veach_lights::{PointLight, TriangleSampling};
 
 const RHO: f32 = 0.5;
-const COMPARISONS: usize = 9 + 2 * 9 + 8 + 2;
+const COMPARISONS: usize = 9 + 2 * 9 + 8 + 8 + 2;
 /// Relative rounding budget of an f32 running mean over ≤ 1e5 samples.
 const F32_ROUNDING: f64 = 1e-5;
 
@@ -211,5 +211,39 @@ fn delta_light_mean_does_not_grow_with_light_samples() {
     assert!(
         (ten.0 / one.0 - 1.0).abs() < 0.05,
         "a delta light changed brightness with n_L"
+    );
+}
+
+#[test]
+fn point_light_beside_a_sphere_light_exact_sum() {
+    // Two lights, so the light-selection pmf of each is < 1: the point light's contribution
+    // f I cos / d² must be divided by its pmf, and the sphere's by its own. The reference is
+    // the sum of the two closed forms, E = I cos θ / d² + π L sin²α cos θc (a sphere wholly
+    // above the horizon irradiates like a point at its centre, times π L sin²α). BSDF sampling
+    // cannot find the point light: BSDF-only is left out.
+    let pos = Vec3::new(0.3, 0.0, 1.0);
+    let intensity = 2.0f32;
+    let (c, r, le) = (Vec3::new(-1.0, 0.5, 1.5), 0.3f32, 4.0f32);
+    let mut scene = plane_scene();
+    scene.add_light(PointLight::new(pos, Vec3::splat(intensity), None).into());
+    scene.add_sphere_light(c, r, Vec3::splat(le));
+    let scene = scene.finish();
+    let pmf_point = scene.sampler.pmf(0);
+    assert!(
+        (0.05..0.95).contains(&pmf_point),
+        "both lights must be chosen with probability < 1 (pmf {pmf_point})"
+    );
+    let d = pos.as_dvec3().length();
+    let e_point = intensity as f64 * (pos.z as f64 / d) / (d * d);
+    let dc = c.as_dvec3().length();
+    let sin2 = (r as f64 / dc).powi(2);
+    let e_sphere = std::f64::consts::PI * le as f64 * sin2 * (c.z as f64 / dc);
+    let exact = RHO as f64 / std::f64::consts::PI * (e_point + e_sphere);
+    check_all(
+        "point + sphere",
+        &scene,
+        Vec3::new(2.0, 2.0, 2.0),
+        exact,
+        false,
     );
 }

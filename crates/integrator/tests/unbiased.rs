@@ -117,8 +117,8 @@ fn worst_z(test: &Film, reference: &Film) -> (f64, usize) {
 #[derive(Clone, Copy)]
 struct Inflated;
 impl MisWeight for Inflated {
-    fn weight(&self, i: usize, q: &[f32], n: &[f32]) -> f32 {
-        1.2 * Balance.weight(i, q, n)
+    fn weight(&self, t: Technique, d: &Densities, n: &PerTechnique<f32>) -> f32 {
+        1.2 * Balance.weight(t, d, n)
     }
 }
 

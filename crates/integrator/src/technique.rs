@@ -1,0 +1,272 @@
+//! The two sampling techniques of direct lighting, one sample at a time.
+//!
+//! Every estimator of veach — multi-sample and one-sample MIS, and the tests that check them —
+//! draws its samples with [`light_technique_sample`] and [`bsdf_technique_sample`], and gets
+//! back a named struct that carries the sample's value and its density under *both*
+//! techniques, each in its own type: the light technique's as a [`LightPdf`] (a delta light's
+//! sample has no density, and says so with [`LightPdf::Delta`]), the BSDF technique's as a
+//! [`PdfSolidAngle`]. The MIS weight receives exactly those ([`Densities`]), so a density in the
+//! wrong measure does not compile anywhere between the light and the weight.
+
+use crate::scene::{DirectScene, SurfaceHit};
+use crate::shading::ShadingContext;
+use glam::Vec3;
+use std::ops::{Index, IndexMut};
+use veach_accel::{offset_ray_origin, spawn_ray_to};
+use veach_lights::LightPdf;
+use veach_sampling::{Draw, PdfSolidAngle, Sampler, dims};
+
+/// A sampling technique of direct lighting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Technique {
+    /// Light sampling: choose a light, then a direction toward a point on it.
+    Light,
+    /// BSDF sampling: a direction from the BSDF, traced to whatever emitter it reaches.
+    Bsdf,
+}
+
+impl Technique {
+    /// Both techniques, light first.
+    pub const ALL: [Technique; 2] = [Technique::Light, Technique::Bsdf];
+}
+
+/// One value per technique (sample counts, per-technique images), indexed by [`Technique`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PerTechnique<T> {
+    /// The light technique's.
+    pub light: T,
+    /// The BSDF technique's.
+    pub bsdf: T,
+}
+
+impl<T> PerTechnique<T> {
+    /// `light` and `bsdf`.
+    #[inline]
+    pub const fn new(light: T, bsdf: T) -> Self {
+        PerTechnique { light, bsdf }
+    }
+}
+
+impl<T> Index<Technique> for PerTechnique<T> {
+    type Output = T;
+    #[inline]
+    fn index(&self, t: Technique) -> &T {
+        match t {
+            Technique::Light => &self.light,
+            Technique::Bsdf => &self.bsdf,
+        }
+    }
+}
+
+impl<T> IndexMut<Technique> for PerTechnique<T> {
+    #[inline]
+    fn index_mut(&mut self, t: Technique) -> &mut T {
+        match t {
+            Technique::Light => &mut self.light,
+            Technique::Bsdf => &mut self.bsdf,
+        }
+    }
+}
+
+/// The densities of one direction `wi` under both techniques, each in solid angle at the
+/// shading point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Densities {
+    /// p_L(wi): the light technique's density, light-selection pmf included. For a delta
+    /// light's own sample, [`LightPdf::Delta`]. Here (unlike in a light's own sample) a
+    /// `SolidAngle` density may be 0: the light technique cannot produce `wi` (it hits no
+    /// emitter, or an emitter's back).
+    pub light: LightPdf,
+    /// p_B(wi): the BSDF technique's density (0 where the BSDF cannot produce `wi`).
+    pub bsdf: PdfSolidAngle,
+}
+
+impl Densities {
+    /// The effective densities `q = [n_L p_L, n_B p_B]` of the weighting functions (Veach 1997,
+    /// §9.2), with a delta density as `+∞` (it takes the whole weight, Veach 1997, §9.2.1).
+    /// `n` holds the sample counts (multi-sample model) or the technique probabilities c_k
+    /// (one-sample model).
+    #[inline]
+    pub fn effective(&self, n: &PerTechnique<f32>) -> [f32; 2] {
+        let p_l = match self.light {
+            LightPdf::SolidAngle(p) => n.light * p.value(),
+            LightPdf::Delta => f32::INFINITY,
+        };
+        [p_l, n.bsdf * self.bsdf.value()]
+    }
+}
+
+/// One sample of the light technique.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightTechniqueSample {
+    /// The sampled direction toward the light (world space, unit).
+    pub wi: Vec3,
+    /// The index of the chosen light.
+    pub light: usize,
+    /// The unweighted estimate `f(wo, wi) |cos θi| Li V / p_L` (a delta light: `… / pmf`):
+    /// zero when the point on the light is occluded, behind the surface, or f = 0.
+    pub value: Vec3,
+    /// The densities of `wi` under both techniques (p_B is computed even when `value` is 0).
+    pub densities: Densities,
+}
+
+/// One sample of the BSDF technique.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BsdfTechniqueSample {
+    /// The sampled direction (world space, unit).
+    pub wi: Vec3,
+    /// `f(wo, wi) |cos θi| / p_B`, the path throughput factor of the sample.
+    pub weight: Vec3,
+    /// The unweighted estimate `f |cos θi| Le / p_B`: the emitted radiance the ray finds
+    /// (an emitter's front, or the environment), zero if it finds none.
+    pub value: Vec3,
+    /// The densities of `wi` under both techniques. p_L is 0 where the ray reaches no
+    /// emitter; below the geometric horizon the ray is not traced and p_L is reported 0.
+    pub densities: Densities,
+    /// What the ray hit (`None`: it escaped, or it was not traced because `wi` lies below the
+    /// geometric horizon). A path tracer continues from here.
+    pub hit: Option<SurfaceHit>,
+}
+
+/// Draws the `j`-th of `n` light-technique samples at `sc`: a light from the scene's light
+/// sampler (pmf P(l), [`dims::LIGHT_SELECT`]), a direction with `Light::sample_li` (density
+/// `p_li` in solid angle, [`dims::LIGHT_POINT`]), a shadow ray. The light technique's density
+/// is `p_L = P(l) · p_li`.
+///
+/// `None` when no direction was drawn: no light could be chosen, or the chosen light cannot
+/// be sampled from `sc` (`sample_li` returned `None`, e.g. the back of a one-sided emitter).
+/// The point on the light is drawn only after a light was chosen, so that the independent
+/// sampler's stream is consumed exactly as it always was.
+#[inline]
+pub fn light_technique_sample<S: DirectScene, R: Sampler>(
+    scene: &S,
+    sc: &ShadingContext,
+    sampler: &mut R,
+    j: u32,
+    n: u32,
+) -> Option<LightTechniqueSample> {
+    let u_select = sampler.sample_1d(Draw::new(dims::LIGHT_SELECT, j, n));
+    let (index, pmf) = scene.light_sampler().sample(u_select)?;
+    let u = sampler.sample_2d(Draw::new(dims::LIGHT_POINT, j, n));
+    let light = &scene.lights()[index];
+    let ls = light.sample_li(&sc.shading_point(), u)?;
+    let (f_cos, wi_local) = sc.f_cos(ls.wi);
+    let p_b = sc.bsdf.pdf(sc.wo_local(), wi_local);
+    let light_pdf = match ls.pdf {
+        LightPdf::Delta => LightPdf::Delta,
+        LightPdf::SolidAngle(p) => LightPdf::SolidAngle(p * pmf),
+    };
+    let densities = Densities {
+        light: light_pdf,
+        bsdf: p_b,
+    };
+    let mut out = LightTechniqueSample {
+        wi: ls.wi,
+        light: index,
+        value: Vec3::ZERO,
+        densities,
+    };
+    if f_cos == Vec3::ZERO || ls.li == Vec3::ZERO {
+        return Some(out);
+    }
+    let occluded = if ls.distance.is_finite() {
+        let ng_light = (ls.n != Vec3::ZERO).then_some(ls.n);
+        let (o, d, t_max) = spawn_ray_to(sc.p, sc.ng, ls.p, ng_light);
+        scene.occluded(o, d, t_max)
+    } else {
+        scene.occluded(offset_ray_origin(sc.p, sc.ng, ls.wi), ls.wi, f32::INFINITY)
+    };
+    if !occluded {
+        out.value = match light_pdf {
+            LightPdf::Delta => f_cos * ls.li / pmf,
+            LightPdf::SolidAngle(p_l) => f_cos * ls.li / p_l.value(),
+        };
+    }
+    Some(out)
+}
+
+/// The radiance that a ray from `sc` toward `wi` receives from an emitter it hits first (or
+/// from the environment if it escapes), the light technique's density for that direction
+/// (selection pmf included; 0 where no emitter is reached) and the hit.
+#[inline]
+fn emitter_along<S: DirectScene>(
+    scene: &S,
+    sc: &ShadingContext,
+    wi: Vec3,
+) -> (Vec3, PdfSolidAngle, Option<SurfaceHit>) {
+    let origin = offset_ray_origin(sc.p, sc.ng, wi);
+    let sp = sc.shading_point();
+    let lights = scene.lights();
+    let sampler = scene.light_sampler();
+    let hit = scene.intersect(origin, wi);
+    let (le, pdf) = match hit {
+        Some(hit) => match hit.light {
+            Some(l) => {
+                let light = &lights[l as usize];
+                let le = light.le(hit.p, hit.ng, -wi);
+                if le == Vec3::ZERO {
+                    (Vec3::ZERO, PdfSolidAngle(0.0))
+                } else {
+                    (
+                        le,
+                        PdfSolidAngle(
+                            light.pdf_li(&sp, wi, hit.p).value() * sampler.pmf(l as usize),
+                        ),
+                    )
+                }
+            }
+            None => (Vec3::ZERO, PdfSolidAngle(0.0)),
+        },
+        None => match scene.environment() {
+            Some(e) => {
+                let light = &lights[e as usize];
+                let le = light.le(sc.p + wi, Vec3::ZERO, -wi);
+                let pdf = light.pdf_li(&sp, wi, sc.p + wi).value() * sampler.pmf(e as usize);
+                (le, PdfSolidAngle(pdf))
+            }
+            None => (Vec3::ZERO, PdfSolidAngle(0.0)),
+        },
+    };
+    (le, pdf, hit)
+}
+
+/// Draws the `j`-th of `n` BSDF-technique samples at `sc`: a lobe and a direction with
+/// `Bsdf::sample` (density p_B in solid angle, [`dims::BSDF_LOBE`], [`dims::BSDF_DIRECTION`]),
+/// then a ray; if it reaches an emitter (or escapes to the environment), the light technique's
+/// density of the same direction is `P(l) · Light::pdf_li`.
+///
+/// `None` when the BSDF drew no direction (absorbed, or `wo` below its surface).
+#[inline]
+pub fn bsdf_technique_sample<S: DirectScene, R: Sampler>(
+    scene: &S,
+    sc: &ShadingContext,
+    sampler: &mut R,
+    j: u32,
+    n: u32,
+) -> Option<BsdfTechniqueSample> {
+    let uc = sampler.sample_1d(Draw::new(dims::BSDF_LOBE, j, n));
+    let u = sampler.sample_2d(Draw::new(dims::BSDF_DIRECTION, j, n));
+    let bs = sc.bsdf.sample(sc.wo_local(), uc, u)?;
+    let wi = sc.frame.to_world(bs.wi);
+    let mut out = BsdfTechniqueSample {
+        wi,
+        weight: bs.weight,
+        value: Vec3::ZERO,
+        densities: Densities {
+            light: LightPdf::SolidAngle(PdfSolidAngle(0.0)),
+            bsdf: bs.pdf,
+        },
+        hit: None,
+    };
+    if wi.dot(sc.ng) <= 0.0 {
+        out.weight = Vec3::ZERO;
+        return Some(out);
+    }
+    let (le, p_l, hit) = emitter_along(scene, sc, wi);
+    out.hit = hit;
+    out.densities.light = LightPdf::SolidAngle(p_l);
+    if le != Vec3::ZERO {
+        out.value = bs.weight * le;
+    }
+    Some(out)
+}
