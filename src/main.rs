@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 use veach::TracedScene;
 use veach::image_io;
 use veach_integrator::{
-    PinholeCamera, RenderSettings, Strategy, Technique, WeightKind, render_strategy,
-    replay_strategy,
+    PinholeCamera, RenderSettings, RussianRoulette, Strategy, Technique, WeightKind,
+    render_strategy, replay_strategy,
 };
 use veach_scene::{LoadOptions, TriangleSampling};
 
@@ -78,6 +78,17 @@ struct RenderArgs {
     /// One-sample MIS: choose light sampling with probability n_L/(n_L+n_B) per sample.
     #[arg(long)]
     one_sample: bool,
+    /// direct: direct lighting only (the lecture's estimator); path: a path tracer with the
+    /// same MIS weights at every vertex.
+    #[arg(long, value_enum, default_value = "direct")]
+    integrator: IntegratorArg,
+    /// Path tracer: the most bounces (1 is direct lighting), or "unbounded" (Russian roulette
+    /// and escaping rays end paths).
+    #[arg(long, default_value = "unbounded", value_parser = parse_depth)]
+    max_depth: MaxDepth,
+    /// Path tracer: the first depth at which Russian roulette may end a path.
+    #[arg(long, default_value_t = 3)]
+    rr_depth: u32,
     /// Image width.
     #[arg(long, default_value_t = 320)]
     width: u32,
@@ -115,6 +126,26 @@ struct RenderArgs {
 enum Aov {
     Techniques,
     Variance,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum IntegratorArg {
+    Direct,
+    Path,
+}
+
+/// `--max-depth`: a positive number of bounces, or unbounded.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+struct MaxDepth(Option<u32>);
+
+fn parse_depth(s: &str) -> Result<MaxDepth, String> {
+    match s {
+        "unbounded" | "inf" | "infinite" => Ok(MaxDepth(None)),
+        _ => match s.parse::<u32>() {
+            Ok(d) if d >= 1 => Ok(MaxDepth(Some(d))),
+            _ => Err(format!("'{s}': expected a depth >= 1 or 'unbounded'")),
+        },
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -215,7 +246,23 @@ fn render(args: RenderArgs) -> Result<()> {
     if args.light_samples == 0 && args.bsdf_samples == 0 {
         bail!("--light-samples and --bsdf-samples cannot both be 0");
     }
-    let strategy = if args.one_sample {
+    let strategy = if args.integrator == IntegratorArg::Path {
+        if args.one_sample {
+            bail!(
+                "--one-sample is a direct-lighting estimator; it cannot be combined with --integrator path"
+            );
+        }
+        Strategy::Path {
+            weight: args.mis,
+            light_samples: args.light_samples,
+            bsdf_samples: args.bsdf_samples,
+            max_depth: args.max_depth.0,
+            roulette: RussianRoulette {
+                start_depth: args.rr_depth,
+                ..RussianRoulette::default()
+            },
+        }
+    } else if args.one_sample {
         let c = args.light_samples as f32 / (args.light_samples + args.bsdf_samples) as f32;
         Strategy::OneSample {
             weight: args.mis,
@@ -368,6 +415,11 @@ fn render(args: RenderArgs) -> Result<()> {
     let rays_per_sample = 1.0
         + match strategy {
             Strategy::Multi {
+                light_samples,
+                bsdf_samples,
+                ..
+            } => (light_samples + bsdf_samples) as f64,
+            Strategy::Path {
                 light_samples,
                 bsdf_samples,
                 ..

@@ -73,6 +73,7 @@
 mod camera;
 mod estimator;
 mod film;
+mod path;
 mod render;
 mod scene;
 mod shading;
@@ -82,6 +83,7 @@ mod weight;
 pub use camera::PinholeCamera;
 pub use estimator::{DirectEstimate, DirectLighting, OneSampleMis};
 pub use film::{Film, PixelStats};
+pub use path::{PathTracer, RussianRoulette};
 pub use render::{
     DirectEstimator, Progress, RenderSettings, SampleReplay, Strategy, WithEstimator, render,
     render_strategy, replay_sample, replay_strategy,
@@ -92,4 +94,6 @@ pub use technique::{
     BsdfTechniqueSample, Densities, LightTechniqueSample, PerTechnique, Technique,
     bsdf_technique_sample, light_technique_sample,
 };
-pub use weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};
+pub use weight::{
+    ArithmeticMean, Balance, Cutoff, MAXIMUM_TIE_TOLERANCE, Maximum, MisWeight, Power, WeightKind,
+};

@@ -3,6 +3,7 @@
 use crate::camera::PinholeCamera;
 use crate::estimator::{DirectEstimate, DirectLighting, OneSampleMis};
 use crate::film::{Film, PixelStats};
+use crate::path::{PathTracer, RussianRoulette};
 use crate::scene::{DirectScene, SurfaceHit};
 use crate::shading::ShadingContext;
 use crate::weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};
@@ -33,6 +34,18 @@ impl<W: MisWeight> DirectEstimator for DirectLighting<W> {
         sampler: &mut R,
     ) -> DirectEstimate {
         DirectLighting::estimate(self, scene, sc, sampler)
+    }
+}
+
+impl<W: MisWeight> DirectEstimator for PathTracer<W> {
+    #[inline]
+    fn estimate<S: DirectScene, R: Sampler>(
+        &self,
+        scene: &S,
+        sc: &ShadingContext,
+        sampler: &mut R,
+    ) -> DirectEstimate {
+        PathTracer::estimate(self, scene, sc, sampler)
     }
 }
 
@@ -101,6 +114,19 @@ pub enum Strategy {
         light_samples: u32,
         /// n_B.
         bsdf_samples: u32,
+    },
+    /// [`PathTracer`] with `light_samples` + `bsdf_samples` per vertex.
+    Path {
+        /// The MIS weight at every vertex.
+        weight: WeightKind,
+        /// n_L per vertex.
+        light_samples: u32,
+        /// n_B per vertex.
+        bsdf_samples: u32,
+        /// Most bounces (1: direct lighting only); `None` unbounded.
+        max_depth: Option<u32>,
+        /// Russian roulette.
+        roulette: RussianRoulette,
     },
     /// [`OneSampleMis`], light technique chosen with probability `light_probability`.
     OneSample {
@@ -305,7 +331,7 @@ pub trait WithEstimator {
 
 impl Strategy {
     /// Calls `f.run` with the estimator this strategy names, dispatching by `match` on the
-    /// technique model and the weight (ten monomorphised instances in all).
+    /// technique model and the weight (fifteen monomorphised instances in all).
     pub fn dispatch<F: WithEstimator>(self, f: F) -> F::Output {
         fn with_weight<F: WithEstimator, W: MisWeight>(
             strategy: Strategy,
@@ -322,6 +348,19 @@ impl Strategy {
                     light_samples,
                     bsdf_samples,
                 }),
+                Strategy::Path {
+                    light_samples,
+                    bsdf_samples,
+                    max_depth,
+                    roulette,
+                    ..
+                } => f.run(&PathTracer {
+                    weight,
+                    light_samples,
+                    bsdf_samples,
+                    max_depth,
+                    roulette,
+                }),
                 Strategy::OneSample {
                     light_probability, ..
                 } => f.run(&OneSampleMis {
@@ -330,7 +369,9 @@ impl Strategy {
                 }),
             }
         }
-        let (Strategy::Multi { weight, .. } | Strategy::OneSample { weight, .. }) = self;
+        let (Strategy::Multi { weight, .. }
+        | Strategy::Path { weight, .. }
+        | Strategy::OneSample { weight, .. }) = self;
         match weight {
             WeightKind::Mean => with_weight(self, ArithmeticMean, f),
             WeightKind::Balance => with_weight(self, Balance, f),

@@ -163,8 +163,24 @@ impl Power {
 
 /// The maximum heuristic: wᵢ = 1 for the technique with the largest qᵢ, 0 for the others
 /// (Veach 1997, eq. 9.11); ties share the weight equally so that Σ wᵢ = 1 holds exactly.
+///
+/// Ties are decided with a relative tolerance, [`MAXIMUM_TIE_TOLERANCE`]: the weight is a step
+/// function of the densities, and each technique computes the densities of its own samples by
+/// its own code path (the light's `sample_li` against `pdf_li`, `Bsdf::sample` against
+/// `Bsdf::pdf`), which round differently. Where two densities are equal in exact arithmetic
+/// over a whole region — uniform area sampling inside a sphere has exactly the cosine
+/// density, so a diffuse furnace ties everywhere — an exact comparison lets the rounding pick
+/// the winner differently for the two techniques at the same x, and Σ wᵢ becomes 0 or 2 there
+/// (a 5 % bias in the closed-furnace test of `tests/path.rs`). With the tolerance, the
+/// classification can differ only where the ratio lies within rounding of `1 − tolerance`, a
+/// set of vanishing measure.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Maximum;
+
+/// The relative tolerance under which the [`Maximum`] heuristic counts two effective densities
+/// as tied: far above f32 rounding (~1e-7 per operation), far below any difference that
+/// matters for variance.
+pub const MAXIMUM_TIE_TOLERANCE: f32 = 1e-4;
 
 two_technique_weight!(Maximum);
 
@@ -177,10 +193,11 @@ impl Maximum {
             return w;
         }
         let max = q.iter().fold(0.0f32, |m, &x| m.max(x));
-        if q[i] < max {
+        let tied = |x: f32| x >= max * (1.0 - MAXIMUM_TIE_TOLERANCE);
+        if !tied(q[i]) {
             return 0.0;
         }
-        1.0 / q.iter().filter(|&&x| x == max).count() as f32
+        1.0 / q.iter().filter(|&&x| tied(x)).count() as f32
     }
 }
 
