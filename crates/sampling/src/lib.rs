@@ -11,13 +11,18 @@
 pub mod chi2;
 pub mod distribution;
 pub mod frame;
+pub mod kind;
 pub mod measure;
+pub mod owen;
 pub mod rng;
 pub mod sampler;
+pub mod sobol;
 pub mod warp;
 
 pub use distribution::AliasTable;
 pub use frame::Frame;
+pub use kind::{ParseSamplerKindError, SamplerKind};
 pub use measure::{PdfArea, PdfSolidAngle, area_to_solid_angle};
 pub use rng::Pcg32;
 pub use sampler::{Draw, IndependentSampler, PixelSampler, SampleKey, Sampler, dims};
+pub use sobol::SobolSampler;

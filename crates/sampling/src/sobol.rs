@@ -1,0 +1,328 @@
+//! Owen-scrambled Sobol points, padded per use (Burley 2020, "Practical Hash-based Owen
+//! Scrambling", JCGT 9(4), §4–5; the scheme of pbrt-v4's `PaddedSobolSampler` with Burley's
+//! index shuffle in place of pbrt's spp-sized permutation).
+//!
+//! ## The point set of one use
+//! Every use of [`crate::dims`] draws from the first two Sobol dimensions, which form a
+//! (0, 2)-sequence in base 2: every block of 2ᵐ consecutive points starting at a multiple of 2ᵐ
+//! is a (0, m, 2)-net — each of the 2ᵐ elementary intervals `[a/2ⁱ, (a+1)/2ⁱ) × [b/2ʲ,
+//! (b+1)/2ʲ)` with `i + j = m` holds exactly one point. In pixel sample `s`, the `j`-th of the
+//! `count` draws of a use takes point number
+//!
+//! ```text
+//!     n = s · count + j
+//! ```
+//!
+//! so the `count` draws of a use over a pixel's samples are one prefix of the sequence (the
+//! lecture's 300 light samples per pixel sample, over 64 pixel samples, are the first 19 200
+//! points of one stratified sequence). Before the point is generated, its number is shuffled by an
+//! Owen scramble of its bits, `n' = owen(n, seed₀)`: the top bits of `n'` depend only on the
+//! top bits of `n`, so every aligned block of 2ᵐ numbers maps onto an aligned block of 2ᵐ
+//! numbers and stays a net, while different uses (with different `seed₀`) visit the sequence in
+//! unrelated orders: that *padding* decorrelates the uses from each other (Burley §4). Each
+//! coordinate of the point is then Owen-scrambled with its own seed (Burley §3, [`crate::owen`]),
+//! which keeps every net a net and makes each point uniform on [0, 1)² over the seeds — the
+//! estimate is unbiased over the scramble.
+//!
+//! The three 32-bit seeds of a use are a hash of (render seed, pixel, first dimension of the use,
+//! `n >> 32`), so each pixel and each use has its own independent-looking randomisation, and a
+//! sample is a pure function of ([`crate::SampleKey`], [`crate::Draw`]).
+//!
+//! ## Any sample count
+//! Nothing depends on the number of samples per pixel: a render of unknown length (`--time`,
+//! where the renderer passes `spp = u32::MAX`) and a sample count that is not a power of two get
+//! the first `N · count` points of the same sequence. A prefix of `N` points of a (0, 2)-sequence
+//! is the union of the aligned nets of the binary digits of `N` (`N = 2^{m₁} + 2^{m₂} + …`, each
+//! block starting at a multiple of its size), so every elementary interval of area 2⁻ᵐ holds
+//! `⌊N/2ᵐ⌋` points plus at most one from each block smaller than 2ᵐ: between `⌊N/2ᵐ⌋` and
+//! `⌊N/2ᵐ⌋ + popcount(N mod 2ᵐ)` (tested exactly in `tests/sobol.rs`). Past 2³² points of one
+//! use in one pixel the next 2³² get a fresh scramble (the seeds hash `n >> 32`).
+//!
+//! ## Across uses
+//! Two different uses are *not* jointly stratified: their points are paired by independent index
+//! shuffles, so the 2-D projection of, say, the light selection and the first coordinate of the
+//! point on the light is a Latin hypercube (each of the 2ᵐ rows and columns holds one point, since
+//! both 1-D projections are stratified) randomly paired, not a net. No digital construction in
+//! base 2 can do better for a 2-D use and a third dimension: three generator matrices that were
+//! pairwise (0, 2)-sequences would need, at m = 2, three first rows whose first two entries are
+//! pairwise linearly independent in GF(2)² with a leading 1 each — `(1,0)` and `(1,1)` are the
+//! only two such vectors.
+
+use crate::owen::{fixed_to_f32, laine_karras_permutation};
+use crate::rng::mix64;
+use crate::sampler::{Draw, PixelSampler, SampleKey, Sampler};
+use glam::Vec2;
+
+/// The direction numbers of Sobol dimension 1 (primitive polynomial `x + 1`, `m₁ = 1`), as 32-bit
+/// fixed point: `v₁ = 1/2`, `vₖ = vₖ₋₁ ⊕ (vₖ₋₁ / 2)`. Column `k` of the generator matrix; the
+/// matrix is Pascal's triangle mod 2. (Dimension 0 is the identity: van der Corput.)
+const fn direction_numbers() -> [u32; 32] {
+    let mut v = [0u32; 32];
+    v[0] = 1 << 31;
+    let mut k = 1;
+    while k < 32 {
+        v[k] = v[k - 1] ^ (v[k - 1] >> 1);
+        k += 1;
+    }
+    v
+}
+
+/// [`direction_numbers`].
+pub const SOBOL_1_DIRECTIONS: [u32; 32] = direction_numbers();
+
+/// Byte-wise tables of Sobol dimension 1 in the bit-reversed domain: entry `[b][v]` is the XOR of
+/// `reverse(SOBOL_1_DIRECTIONS[8b + t])` over the set bits `t` of byte value `v`, so a point is
+/// four table look-ups instead of one XOR per set bit of its index.
+const fn reversed_byte_tables() -> [[u32; 256]; 4] {
+    let v = direction_numbers();
+    let mut t = [[0u32; 256]; 4];
+    let mut b = 0;
+    while b < 4 {
+        let mut value = 0;
+        while value < 256 {
+            let mut acc = 0u32;
+            let mut bit = 0;
+            while bit < 8 {
+                if value & (1 << bit) != 0 {
+                    acc ^= v[8 * b + bit].reverse_bits();
+                }
+                bit += 1;
+            }
+            t[b][value] = acc;
+            value += 1;
+        }
+        b += 1;
+    }
+    t
+}
+
+static SOBOL_1_REVERSED: [[u32; 256]; 4] = reversed_byte_tables();
+
+/// Sobol dimension 1 of point `index`, bit-reversed (digit d₁ in the lowest bit).
+#[inline]
+fn sobol_1_reversed(index: u32) -> u32 {
+    let t = &SOBOL_1_REVERSED;
+    t[0][(index & 0xff) as usize]
+        ^ t[1][((index >> 8) & 0xff) as usize]
+        ^ t[2][((index >> 16) & 0xff) as usize]
+        ^ t[3][(index >> 24) as usize]
+}
+
+/// The unscrambled Sobol point `index` in dimensions 0 and 1, as 32-bit fixed point: dimension 0
+/// is the van der Corput radical inverse `reverse(index)`, dimension 1 is `⊕ₖ indexₖ · vₖ₊₁`
+/// over the set bits of `index` (bit 0 first), with `v` = [`SOBOL_1_DIRECTIONS`].
+#[inline]
+pub fn sobol_2d(index: u32) -> [u32; 2] {
+    [index.reverse_bits(), sobol_1_reversed(index).reverse_bits()]
+}
+
+/// The three scramble seeds of one use in one pixel: the index shuffle and the two coordinates'
+/// Owen scrambles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UseSeeds {
+    /// Seed of the Owen scramble applied to the point number (the padding shuffle).
+    pub shuffle: u32,
+    /// Seed of the Owen scramble of the first coordinate.
+    pub x: u32,
+    /// Seed of the Owen scramble of the second coordinate.
+    pub y: u32,
+}
+
+impl UseSeeds {
+    /// The seeds of the use starting at `dimension`, in the pixel of [`pixel_hash`], for the
+    /// `epoch`-th run of 2³² points (`n >> 32`; 0 for every render of fewer than 2³² points per
+    /// use and pixel). `h = mix64(pixel_hash ⊕ k·φ)` with `k = dimension + 2³²·epoch` and φ the
+    /// odd 64-bit golden-ratio constant (SplitMix64's finaliser of a key that `pixel_hash`, a
+    /// uniform 64-bit hash, makes different in every pixel); the shuffle and x seeds are its two
+    /// halves, the y seed the high half of one more xorshift-multiply round of it.
+    #[inline]
+    pub fn derive(pixel_hash: u64, dimension: u32, epoch: u32) -> Self {
+        let k = dimension as u64 | (epoch as u64) << 32;
+        let h = mix64(pixel_hash ^ k.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        UseSeeds {
+            shuffle: h as u32,
+            x: (h >> 32) as u32,
+            y: ((h ^ (h >> 29)).wrapping_mul(0xbf58_476d_1ce4_e5b9) >> 32) as u32,
+        }
+    }
+}
+
+/// The hash of (render seed, pixel) that every use's seeds in that pixel derive from.
+#[inline]
+pub fn pixel_hash(seed: u64, pixel: u64) -> u64 {
+    // The salt keeps the hash unrelated to `Pcg32::for_sample`'s stream of the same key.
+    mix64(mix64(seed ^ 0x5bd1_e995_0b5a_d4ec) ^ mix64(pixel))
+}
+
+/// The first coordinate of the shuffled, Owen-scrambled Sobol point `index` of a use (32-bit
+/// fixed point). Equal to `owen_sobol_2d(index, seeds)[0]`.
+#[inline]
+pub fn owen_sobol_1d(index: u32, seeds: &UseSeeds) -> u32 {
+    owen_sobol_1d_reversed(index.reverse_bits(), seeds)
+}
+
+/// The shuffled, Owen-scrambled Sobol point `index` of a use (32-bit fixed point):
+/// `n' = owen(index, shuffle)`, then `(owen(sobol₀(n'), x), owen(sobol₁(n'), y))`.
+#[inline]
+pub fn owen_sobol_2d(index: u32, seeds: &UseSeeds) -> [u32; 2] {
+    owen_sobol_2d_reversed(index.reverse_bits(), seeds)
+}
+
+/// [`owen_sobol_1d`] of the point whose number, bit-reversed, is `reversed_index`.
+#[inline]
+fn owen_sobol_1d_reversed(reversed_index: u32, seeds: &UseSeeds) -> u32 {
+    // n' = owen(n) = reverse(lk(reverse(n))); dimension 0 of n' is reverse(n'), so in the
+    // reversed domain, where its Owen scramble is lk, it is n' itself.
+    let shuffled = laine_karras_permutation(reversed_index, seeds.shuffle).reverse_bits();
+    laine_karras_permutation(shuffled, seeds.x).reverse_bits()
+}
+
+/// [`owen_sobol_2d`] of the point whose number, bit-reversed, is `reversed_index`.
+#[inline]
+fn owen_sobol_2d_reversed(reversed_index: u32, seeds: &UseSeeds) -> [u32; 2] {
+    let shuffled = laine_karras_permutation(reversed_index, seeds.shuffle).reverse_bits();
+    let x = laine_karras_permutation(shuffled, seeds.x);
+    let y = laine_karras_permutation(sobol_1_reversed(shuffled), seeds.y);
+    // Both reversals at once: reversing the 64 bits y:x gives reverse(x):reverse(y).
+    let both = ((y as u64) << 32 | x as u64).reverse_bits();
+    [(both >> 32) as u32, both as u32]
+}
+
+/// Owen-scrambled Sobol points, padded per use (see the module documentation): the sampler of one
+/// pixel sample, for any number of samples per pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SobolSampler {
+    pixel_hash: u64,
+    index: u32,
+    /// `index.reverse_bits()`: the reversed point number of every single-draw use.
+    reversed_index: u32,
+}
+
+impl SobolSampler {
+    /// The sampler of pixel sample `sample_index` of pixel `pixel` (row-major linear index) under
+    /// `seed`.
+    #[inline]
+    pub fn new(seed: u64, pixel: u64, sample_index: u32) -> Self {
+        SobolSampler {
+            pixel_hash: pixel_hash(seed, pixel),
+            index: sample_index,
+            reversed_index: sample_index.reverse_bits(),
+        }
+    }
+
+    /// The point number `n = sample_index · count + index` of a draw (low 32 bits, bit-reversed)
+    /// and the seeds of its use.
+    #[inline]
+    fn point(&self, draw: Draw) -> (u32, UseSeeds) {
+        debug_assert!(
+            draw.index < draw.count.max(1),
+            "draw {} of {}",
+            draw.index,
+            draw.count
+        );
+        if draw.count == 1 && draw.index == 0 {
+            // The common single draw: n = sample_index.
+            return (
+                self.reversed_index,
+                UseSeeds::derive(self.pixel_hash, draw.dimension, 0),
+            );
+        }
+        let n = self.index as u64 * draw.count as u64 + draw.index as u64;
+        (
+            (n as u32).reverse_bits(),
+            UseSeeds::derive(self.pixel_hash, draw.dimension, (n >> 32) as u32),
+        )
+    }
+}
+
+impl Sampler for SobolSampler {
+    #[inline]
+    fn sample_1d(&mut self, draw: Draw) -> f32 {
+        let (reversed, seeds) = self.point(draw);
+        fixed_to_f32(owen_sobol_1d_reversed(reversed, &seeds))
+    }
+
+    #[inline]
+    fn sample_2d(&mut self, draw: Draw) -> Vec2 {
+        let (reversed, seeds) = self.point(draw);
+        let [x, y] = owen_sobol_2d_reversed(reversed, &seeds);
+        Vec2::new(fixed_to_f32(x), fixed_to_f32(y))
+    }
+}
+
+impl PixelSampler for SobolSampler {
+    #[inline]
+    fn for_sample(key: &SampleKey) -> Self {
+        SobolSampler::new(key.seed, key.pixel(), key.index)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The first points of Sobol dimension 1 (index order, not Gray-code order): v₁ = .1,
+    /// v₂ = .11, v₃ = .101 in binary, so points 0…7 are 0, 1/2, 3/4, 1/4, 5/8, 1/8, 3/8, 7/8.
+    #[test]
+    fn sobol_dimension_1_first_points() {
+        let expect = [0.0, 0.5, 0.75, 0.25, 0.625, 0.125, 0.375, 0.875];
+        for (i, e) in expect.iter().enumerate() {
+            let [x, y] = sobol_2d(i as u32);
+            assert_eq!(y as f64 / 4_294_967_296.0, *e, "point {i}");
+            assert_eq!(x, (i as u32).reverse_bits());
+        }
+        // m₄ = 15, m₅ = 17 (x + 1: mₖ = 2mₖ₋₁ ⊕ mₖ₋₁).
+        assert_eq!(SOBOL_1_DIRECTIONS[3], 15 << 28);
+        assert_eq!(SOBOL_1_DIRECTIONS[4], 17 << 27);
+    }
+
+    /// The byte tables agree with the definition: XOR of the direction numbers of the set bits.
+    #[test]
+    fn byte_tables_match_the_bitwise_definition() {
+        let mut rng = crate::Pcg32::new(5, 6);
+        for _ in 0..10_000 {
+            let i = rng.next_u32();
+            let mut y = 0u32;
+            for (k, v) in SOBOL_1_DIRECTIONS.iter().enumerate() {
+                if i & (1 << k) != 0 {
+                    y ^= v;
+                }
+            }
+            assert_eq!(sobol_2d(i)[1], y);
+        }
+    }
+
+    /// Unscrambled, every aligned block of 2ᵐ points is a (0, m, 2)-net (m ≤ 12, exhaustively
+    /// for the first block and for blocks at a few offsets).
+    #[test]
+    fn unscrambled_blocks_are_nets() {
+        for m in 0..=12u32 {
+            for block in [0u32, 1, 7, 12345] {
+                let start = block.wrapping_mul(1 << m);
+                let pts: Vec<[u32; 2]> = (0..1u32 << m).map(|i| sobol_2d(start + i)).collect();
+                for a in 0..=m {
+                    let b = m - a;
+                    let mut seen = vec![false; 1 << m];
+                    for p in &pts {
+                        let cx = if a == 0 { 0 } else { p[0] >> (32 - a) };
+                        let cy = if b == 0 { 0 } else { p[1] >> (32 - b) };
+                        let cell = ((cx << b) | cy) as usize;
+                        assert!(!seen[cell], "m={m} block={block} shape {a}x{b}");
+                        seen[cell] = true;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn one_d_is_the_first_coordinate_of_two_d() {
+        let s = SobolSampler::new(3, 17, 5);
+        for d in [0u32, 3, 4, 100] {
+            let draw = Draw::new(d, 2, 3);
+            let mut a = s;
+            let mut b = s;
+            assert_eq!(a.sample_1d(draw), b.sample_2d(draw).x);
+        }
+    }
+}
