@@ -21,7 +21,7 @@
 //! *bit-reversed* domain (digit `d₁` in the lowest bit) a nested scramble is any map whose output
 //! bit `k` depends on input bits `0 … k` only, and that integer addition, multiplication by an odd
 //! constant, and `x ^= x · (even constant)` all have that property (carries only travel upwards)
-//! and are bijections. Burley (2020, §3) built his scramble from such a hash; we use the
+//! and are bijections. Burley (2020) built his scramble from such a hash; we use the
 //! better-avalanching hash of the same family published by Vegdahl (2021, "Building a better LK
 //! hash", psychopath.io), as Blender Cycles does. It is not a *uniformly random* nested scramble
 //! (a hash of 32 bits of seed cannot be), but it has the exact nested structure, which is what

@@ -1,5 +1,5 @@
 //! Owen-scrambled Sobol points, padded per use (Burley 2020, "Practical Hash-based Owen
-//! Scrambling", JCGT 9(4), §4–5; the scheme of pbrt-v4's `PaddedSobolSampler` with Burley's
+//! Scrambling", JCGT 9(4); the scheme of pbrt-v4's `PaddedSobolSampler` with Burley's
 //! index shuffle in place of pbrt's spp-sized permutation).
 //!
 //! ## The point set of one use
@@ -19,8 +19,8 @@
 //! Owen scramble of its bits, `n' = owen(n, seed₀)`: the top bits of `n'` depend only on the
 //! top bits of `n`, so every aligned block of 2ᵐ numbers maps onto an aligned block of 2ᵐ
 //! numbers and stays a net, while different uses (with different `seed₀`) visit the sequence in
-//! unrelated orders: that *padding* decorrelates the uses from each other (Burley §4). Each
-//! coordinate of the point is then Owen-scrambled with its own seed (Burley §3, [`crate::owen`]),
+//! unrelated orders: that *padding* decorrelates the uses from each other (Burley's shuffling). Each
+//! coordinate of the point is then Owen-scrambled with its own seed (Burley's hash-based scramble, [`crate::owen`]),
 //! which keeps every net a net and makes each point uniform on [0, 1)² over the seeds — the
 //! estimate is unbiased over the scramble.
 //!
@@ -37,6 +37,18 @@
 //! `⌊N/2ᵐ⌋` points plus at most one from each block smaller than 2ᵐ: between `⌊N/2ᵐ⌋` and
 //! `⌊N/2ᵐ⌋ + popcount(N mod 2ᵐ)` (tested exactly in `tests/sobol.rs`). Past 2³² points of one
 //! use in one pixel the next 2³² get a fresh scramble (the seeds hash `n >> 32`).
+//!
+//! ## Why not ZSobol
+//! pbrt-v4's `ZSobolSampler` (after Ahmed & Wonka 2020, "Screen-space blue-noise diffusion of
+//! Monte Carlo sampling error via hierarchical ordering of pixels") numbers the points of the
+//! whole image along a Morton curve, `n = morton(pixel) · spp + s` (with per-dimension base-4
+//! digit permutations of the Morton index), so that neighbouring pixels
+//! take consecutive blocks of one sequence and their errors become blue noise. That needs the
+//! sample count up front and a power of two (the block of a pixel is `spp` points), which a
+//! `--time` render (`spp = u32::MAX`) and a sample count such as 100 do not have, and
+//! [`crate::SampleKey`] does not carry it. This sampler numbers points per pixel instead (the
+//! pixel only enters the seeds), so it needs neither; its per-pixel errors are independent (white)
+//! across pixels, which `tests/sobol_stats.rs` checks.
 //!
 //! ## Across uses
 //! Two different uses are *not* jointly stratified: their points are paired by independent index
@@ -67,7 +79,8 @@ const fn direction_numbers() -> [u32; 32] {
     v
 }
 
-/// [`direction_numbers`].
+/// The direction numbers of Sobol dimension 1 (primitive polynomial `x + 1`), as 32-bit fixed
+/// point: `v₁ = 1/2`, `vₖ = vₖ₋₁ ⊕ (vₖ₋₁ / 2)` (the columns of Pascal's triangle mod 2).
 pub const SOBOL_1_DIRECTIONS: [u32; 32] = direction_numbers();
 
 /// Byte-wise tables of Sobol dimension 1 in the bit-reversed domain: entry `[b][v]` is the XOR of
@@ -260,6 +273,7 @@ impl PixelSampler for SobolSampler {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dims;
 
     /// The first points of Sobol dimension 1 (index order, not Gray-code order): v₁ = .1,
     /// v₂ = .11, v₃ = .101 in binary, so points 0…7 are 0, 1/2, 3/4, 1/4, 5/8, 1/8, 3/8, 7/8.
@@ -313,6 +327,36 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The sampler is `owen_sobol_2d(n, UseSeeds::derive(…))` with `n = s · count + j`, on the
+    /// single-draw fast path, the general path, and past 2³² points (the next epoch's seeds).
+    #[test]
+    fn sampler_is_the_documented_function_of_key_and_draw() {
+        let h = pixel_hash(11, 4242);
+        for (s, j, count) in [
+            (0u32, 0u32, 1u32),
+            (77, 0, 1),
+            (77, 2, 3),
+            (u32::MAX, 299, 300),
+        ] {
+            let n = s as u64 * count as u64 + j as u64;
+            let seeds = UseSeeds::derive(h, dims::LIGHT_POINT, (n >> 32) as u32);
+            let [x, y] = owen_sobol_2d(n as u32, &seeds);
+            let mut smp = SobolSampler::new(11, 4242, s);
+            let p = smp.sample_2d(Draw::new(dims::LIGHT_POINT, j, count));
+            assert_eq!(
+                p,
+                Vec2::new(fixed_to_f32(x), fixed_to_f32(y)),
+                "s={s} j={j}"
+            );
+            assert_eq!(smp.sample_1d(Draw::new(dims::LIGHT_POINT, j, count)), p.x);
+            assert_eq!(owen_sobol_1d(n as u32, &seeds), x);
+        }
+        // Past 2³² points the scramble changes: the same low 32 bits, another epoch.
+        let a = UseSeeds::derive(h, dims::LIGHT_POINT, 0);
+        let b = UseSeeds::derive(h, dims::LIGHT_POINT, 1);
+        assert_ne!(a, b);
     }
 
     #[test]

@@ -406,10 +406,12 @@ fn unbroken_twin_reproduces_the_sampler() {
     };
     for key in keys() {
         for (_, dim) in USES_2D {
-            assert_eq!(
-                use_points(&ok, key, dim, 3, 50, true),
-                use_points(&SOBOL, key, dim, 3, 50, true)
-            );
+            for count in [1, 3] {
+                assert_eq!(
+                    use_points(&ok, key, dim, count, 50, true),
+                    use_points(&SOBOL, key, dim, count, 50, true)
+                );
+            }
         }
     }
 }
