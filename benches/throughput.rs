@@ -149,6 +149,7 @@ use veach::lights::{
     ConstantEnvironment, Light, PointLight, ShadingPoint, SphereLight, SpotLight, TriangleLight,
     TriangleSampling,
 };
+use veach::sampling::SamplerKind;
 use veach::sampling::warp::{sample_cosine_hemisphere, sample_uniform_hemisphere};
 use veach::sampling::{Frame, Pcg32};
 use veach::scene::{LoadOptions, load};
@@ -1022,6 +1023,7 @@ fn bench_render(c: &mut Criterion, rep: &mut Report) {
         bsdf_samples: 1,
     };
     let settings = RenderSettings {
+        sampler: SamplerKind::Independent,
         width: WIDTH,
         height: HEIGHT,
         spp: RENDER_SPP,

@@ -126,6 +126,7 @@ use veach::image_io::{RgbImage, read_exr, write_exr};
 use veach::integrator::{
     Film, PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy,
 };
+use veach::sampling::SamplerKind;
 use veach::scene::{LoadOptions, Scene, TriangleSampling, load, load_toml_str};
 
 /// The benchmark's error type.
@@ -452,6 +453,7 @@ pub fn timed_render(
     seed: u64,
 ) -> (Film, Cost) {
     let settings = RenderSettings {
+        sampler: SamplerKind::Independent,
         width: size.0,
         height: size.1,
         spp,

@@ -40,6 +40,7 @@ use veach::image_io::{tonemap, write_exr};
 use veach::integrator::{
     Balance, DirectLighting, Film, PinholeCamera, RenderSettings, Technique, render,
 };
+use veach::sampling::SamplerKind;
 use veach::scene::{LoadOptions, load};
 
 type Result<T> = std::result::Result<T, Box<dyn Error>>;
@@ -183,6 +184,7 @@ fn main() -> Result<()> {
     let scene = TracedScene::new(scene).map_err(|e| format!("{}: {e}", scene_path.display()))?;
 
     let settings = |spp: u32| RenderSettings {
+        sampler: SamplerKind::Independent,
         width: WIDTH,
         height,
         spp,

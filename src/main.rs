@@ -13,6 +13,7 @@ use veach_integrator::{
     PinholeCamera, RenderSettings, RussianRoulette, Strategy, Technique, WeightKind,
     render_strategy, replay_strategy,
 };
+use veach_sampling::SamplerKind;
 use veach_scene::{LoadOptions, TriangleSampling};
 
 /// veach: direct illumination by multiple importance sampling (Veach & Guibas 1995).
@@ -101,6 +102,10 @@ struct RenderArgs {
     /// Seed of the random streams.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Where the sample points come from: sobol (Owen-scrambled Sobol, Burley 2020) or
+    /// independent (PCG32).
+    #[arg(long, default_value = "sobol")]
+    sampler: SamplerKind,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -286,11 +291,12 @@ fn render(args: RenderArgs) -> Result<()> {
             time_limit: None,
             seed: args.seed,
             pass_spp: 1,
+            sampler: args.sampler,
         };
         let r = replay_strategy(&traced, &camera, strategy, &settings, (x, y, sample));
         println!(
-            "pixel ({x}, {y}) sample {sample}, seed {}, strategy {strategy:?}",
-            args.seed
+            "pixel ({x}, {y}) sample {sample}, seed {}, sampler {}, strategy {strategy:?}",
+            args.seed, args.sampler
         );
         println!("camera ray: origin {} dir {}", r.origin, r.dir);
         match &r.hit {
@@ -367,6 +373,7 @@ fn render(args: RenderArgs) -> Result<()> {
         time_limit: args.time.map(Duration::from_secs_f64),
         seed: args.seed,
         pass_spp: 1,
+        sampler: args.sampler,
     };
     let total = width as u64 * height as u64 * settings.spp.min(1 << 20) as u64;
     let bar = if args.quiet {

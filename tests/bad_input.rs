@@ -20,6 +20,7 @@ use glam::Vec3;
 use veach::TracedScene;
 use veach::integrator::{PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy};
 use veach::lights::Light;
+use veach::sampling::SamplerKind;
 use veach::scene::{LoadOptions, Scene, SceneError, load};
 
 /// Longest a single load may take (release build, 2-core machine shared with other builds).
@@ -270,6 +271,7 @@ fn render_8x8(scene: Scene) -> Result<Option<String>, String> {
         Err(e) => return Ok(Some(e.to_string())),
     };
     let settings = RenderSettings {
+        sampler: SamplerKind::default(),
         width: 8,
         height: 8,
         spp: 4,

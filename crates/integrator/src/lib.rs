@@ -86,7 +86,7 @@ pub use film::{Film, PixelStats};
 pub use path::{PathTracer, RussianRoulette};
 pub use render::{
     DirectEstimator, Progress, RenderSettings, SampleReplay, Strategy, WithEstimator, render,
-    render_strategy, replay_sample, replay_strategy,
+    render_strategy, render_with, replay_sample, replay_strategy,
 };
 pub use scene::{DirectScene, SurfaceHit, SurfaceMaterial};
 pub use shading::ShadingContext;

@@ -11,7 +11,9 @@ use glam::Vec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
-use veach_sampling::{Draw, IndependentSampler, PixelSampler, SampleKey, Sampler, dims};
+use veach_sampling::{
+    Draw, IndependentSampler, PixelSampler, SampleKey, Sampler, SamplerKind, SobolSampler, dims,
+};
 
 /// Something that estimates direct lighting at a shading point: [`DirectLighting`] or
 /// [`OneSampleMis`], each monomorphised over its weight.
@@ -77,6 +79,9 @@ pub struct RenderSettings {
     /// Samples per pixel in one pass (progress, time limit and cancellation are checked between
     /// passes). The image does not depend on it.
     pub pass_spp: u32,
+    /// Where the sample points come from. Tests whose statistics assume independent samples
+    /// (a variance estimated from the spread within a pixel) pin [`SamplerKind::Independent`].
+    pub sampler: SamplerKind,
 }
 
 impl Default for RenderSettings {
@@ -88,6 +93,7 @@ impl Default for RenderSettings {
             time_limit: None,
             seed: 0,
             pass_spp: 4,
+            sampler: SamplerKind::default(),
         }
     }
 }
@@ -226,7 +232,14 @@ pub fn replay_sample<S: DirectScene, E: DirectEstimator>(
     y: u32,
     sample: u32,
 ) -> SampleReplay {
-    pixel_sample::<IndependentSampler, _, _>(scene, camera, estimator, settings, x, y, sample)
+    match settings.sampler {
+        SamplerKind::Independent => pixel_sample::<IndependentSampler, _, _>(
+            scene, camera, estimator, settings, x, y, sample,
+        ),
+        SamplerKind::Sobol => {
+            pixel_sample::<SobolSampler, _, _>(scene, camera, estimator, settings, x, y, sample)
+        }
+    }
 }
 
 /// Renders `scene` through `camera` with `estimator`. The image is a pure function of the
@@ -237,6 +250,26 @@ pub fn replay_sample<S: DirectScene, E: DirectEstimator>(
 /// Stops early after a whole pass if `settings.time_limit` has passed or `cancel` is set; the
 /// film's `spp` says how many samples every pixel received.
 pub fn render<S: DirectScene, E: DirectEstimator>(
+    scene: &S,
+    camera: &PinholeCamera,
+    estimator: &E,
+    settings: &RenderSettings,
+    cancel: Option<&AtomicBool>,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Film {
+    match settings.sampler {
+        SamplerKind::Independent => render_with::<IndependentSampler, _, _>(
+            scene, camera, estimator, settings, cancel, progress,
+        ),
+        SamplerKind::Sobol => {
+            render_with::<SobolSampler, _, _>(scene, camera, estimator, settings, cancel, progress)
+        }
+    }
+}
+
+/// [`render`] with the sampler type `P` given statically (`settings.sampler` is ignored): for
+/// renderers and tests that bring a [`PixelSampler`] of their own.
+pub fn render_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
     scene: &S,
     camera: &PinholeCamera,
     estimator: &E,
@@ -275,7 +308,7 @@ pub fn render<S: DirectScene, E: DirectEstimator>(
                 for i in 0..tile.w {
                     let stats = &mut tile.pixels[(j * tile.w + i) as usize];
                     for s in spp_done..s1 {
-                        let r = pixel_sample::<IndependentSampler, _, _>(
+                        let r = pixel_sample::<P, _, _>(
                             scene,
                             camera,
                             estimator,

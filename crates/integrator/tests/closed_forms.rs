@@ -10,6 +10,7 @@ use glam::{DVec3, Vec3};
 use veach_bsdf::Lambert;
 use veach_integrator::{PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy};
 use veach_lights::{PointLight, TriangleSampling};
+use veach_sampling::SamplerKind;
 
 const RHO: f32 = 0.5;
 const COMPARISONS: usize = 9 + 2 * 9 + 8 + 8 + 2;
@@ -81,6 +82,7 @@ fn plane_scene() -> TestScene {
 fn measure(scene: &TestScene, eye: Vec3, strategy: Strategy, spp: u32, seed: u64) -> (f64, f64) {
     let camera = PinholeCamera::look_at(eye, Vec3::ZERO, Vec3::Z, 1e-5).unwrap();
     let settings = RenderSettings {
+        sampler: SamplerKind::Independent,
         width: 1,
         height: 1,
         spp,

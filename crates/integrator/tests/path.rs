@@ -11,6 +11,7 @@ use veach_bsdf::Lambert;
 use veach_integrator::*;
 use veach_lights::ConstantEnvironment;
 use veach_sampling::Pcg32;
+use veach_sampling::SamplerKind;
 
 /// z-tests in this file (Šidák-corrected together).
 const COMPARISONS: usize = 7 + 5;
@@ -36,6 +37,7 @@ fn measure(
 ) -> (f64, f64) {
     let camera = PinholeCamera::look_at(eye, target, Vec3::Z, 1e-5).unwrap();
     let settings = RenderSettings {
+        sampler: SamplerKind::Independent,
         width: 1,
         height: 1,
         spp,

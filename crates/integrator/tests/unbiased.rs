@@ -10,6 +10,7 @@ use glam::Vec3;
 use veach_bsdf::{Lambert, Ward};
 use veach_integrator::*;
 use veach_lights::PointLight;
+use veach_sampling::SamplerKind;
 
 const W: u32 = 24;
 const H: u32 = 16;
@@ -64,6 +65,7 @@ fn camera() -> PinholeCamera {
 
 fn film<E: DirectEstimator>(scene: &TestScene, e: &E, spp: u32, seed: u64) -> Film {
     let settings = RenderSettings {
+        sampler: SamplerKind::Independent,
         width: W,
         height: H,
         spp,
@@ -266,6 +268,7 @@ fn image_is_bitwise_identical_for_any_thread_count_and_pass_size() {
             .unwrap();
         pool.install(|| {
             let settings = RenderSettings {
+                sampler: SamplerKind::Independent,
                 width: W,
                 height: H,
                 spp: 16,
@@ -296,6 +299,7 @@ fn image_is_bitwise_identical_for_any_thread_count_and_pass_size() {
 fn replaying_a_sample_reproduces_the_render_bitwise() {
     let s = scene(true);
     let settings = RenderSettings {
+        sampler: SamplerKind::Independent,
         width: W,
         height: H,
         spp: 1,
