@@ -6,7 +6,8 @@ use veach_lights::{
     TriangleLight, TriangleSampling,
 };
 use veach_sampling::Pcg32;
-use veach_sampling::chi2::{chi2_from_counts, sidak};
+use veach_sampling::chi2::chi2_from_counts;
+use veach_sampling::stats::sidak;
 
 const DRAWS: usize = 1_000_000;
 /// Positive χ² cases in this file.

@@ -8,12 +8,39 @@
 //! `None`) for a fraction of them is tested against a pdf that integrates to that fraction.
 //! Cells expected to receive fewer than `min_expected` samples are pooled; a sample in a cell
 //! whose expected count is 0 fails the test outright. The p-value is the χ² survival function
-//! `Q(dof/2, χ²/2)`.
+//! `Q(dof/2, χ²/2)` ([`crate::stats::chi2_survival`]).
+//!
+//! Two more ways to fail, which the shape test alone would miss:
+//! * **Nothing to test.** A sampler that returns no direction at all, tested against a pdf that
+//!   is 0 everywhere, leaves zero degrees of freedom; that is a failure, not p = 1.
+//! * **The sampled fraction.** The number K of trials that return a direction is
+//!   Binomial(N, P) with P = ∫pdf over the sphere, by the same quadrature. The harness tests K
+//!   against N P with the exact binomial tail ([`crate::stats::binomial_two_sided_p`]), giving
+//!   the quadrature an absolute accuracy [`INTEGRAL_TOLERANCE`] on P (the p-value is the
+//!   largest over P′ ∈ [P − tol, P + tol] ∩ [0, 1]). This catches a sampler that silently drops
+//!   samples while its pdf integrates to 1 (a uniform drop of a few per cent changes the χ²
+//!   statistic of 10⁶ samples by less than its own spread over 10³ cells) and a pdf that
+//!   integrates to more than 1. BSDFs that lose the samples below the horizon pass: there the
+//!   pdf integrates over the sphere to the probability of a reflected sample.
+//!
+//! A case passes ([`Chi2Outcome::passes`]) when both p-values clear the Šidák split of its
+//! significance over the two tests.
 
 use crate::frame::Frame;
 use crate::rng::Pcg32;
+use crate::stats::binomial_two_sided_p;
 use glam::Vec3;
 use std::f64::consts::PI;
+
+// The distribution functions moved to [`crate::stats`]; re-exported for existing callers.
+pub use crate::stats::{chi2_survival, gamma_q, ln_gamma, sidak};
+
+/// The absolute accuracy on ∫pdf over the sphere that the sample-fraction test grants the
+/// harness's quadrature. Measured over the χ² cases of this workspace, the quadrature (per-cell
+/// tolerance 10⁻⁷) integrates smooth densities to ~10⁻⁶ and densities with discontinuities (a
+/// triangle's edges, a cone's rim, seen by a few Simpson points per cell) to at most 4·10⁻⁵;
+/// 10⁻⁴ is the same budget that the BSDF normalisation tests grant it.
+pub const INTEGRAL_TOLERANCE: f64 = 1e-4;
 
 /// The binning of the sphere of directions.
 #[derive(Clone, Copy, Debug)]
@@ -208,15 +235,41 @@ pub struct Chi2Outcome {
     pub dof: usize,
     /// P(χ²_dof ≥ statistic): the probability of a worse fit if the sampler were correct.
     pub p_value: f64,
+    /// The number of trials N.
+    pub trials: u64,
+    /// The number K of trials that returned a direction (landed in some cell).
+    pub returned: u64,
+    /// The fraction P of trials expected to return a direction: Σ expected / N (∫pdf over the
+    /// sphere, by the harness's quadrature).
+    pub expected_fraction: f64,
+    /// The two-sided binomial p-value of K against N P′, the largest over
+    /// P′ ∈ [P − [`INTEGRAL_TOLERANCE`], P + [`INTEGRAL_TOLERANCE`]] ∩ [0, 1].
+    pub fraction_p_value: f64,
     /// Why the test failed before any statistic was meaningful (non-finite direction, samples in
-    /// a cell of zero density); `None` otherwise.
+    /// a cell of zero density, no degrees of freedom); `None` otherwise.
     pub failure: Option<String>,
 }
 
 impl Chi2Outcome {
-    /// True when no failure occurred and the p-value is at least `significance`.
+    /// True when no failure occurred and both the χ² p-value and the sampled-fraction p-value
+    /// are at least [`sidak`]`(significance, 2)`, so that the case as a whole is tested at
+    /// level `significance`.
     pub fn passes(&self, significance: f64) -> bool {
-        self.failure.is_none() && self.p_value >= significance
+        let per_test = sidak(significance, 2);
+        self.failure.is_none() && self.p_value >= per_test && self.fraction_p_value >= per_test
+    }
+
+    fn failed(why: String, trials: u64, returned: u64) -> Self {
+        Chi2Outcome {
+            statistic: f64::INFINITY,
+            dof: 0,
+            p_value: 0.0,
+            trials,
+            returned,
+            expected_fraction: f64::NAN,
+            fraction_p_value: 0.0,
+            failure: Some(why),
+        }
     }
 }
 
@@ -226,16 +279,40 @@ impl std::fmt::Display for Chi2Outcome {
             Some(why) => write!(f, "failed: {why}"),
             None => write!(
                 f,
-                "chi2 = {:.2}, dof = {}, p = {:.4}",
-                self.statistic, self.dof, self.p_value
+                "chi2 = {:.2}, dof = {}, p = {:.4}; returned {} of {} (expected fraction {:.6}, p = {:.4})",
+                self.statistic,
+                self.dof,
+                self.p_value,
+                self.returned,
+                self.trials,
+                self.expected_fraction,
+                self.fraction_p_value
             ),
         }
     }
 }
 
+/// The p-value of `returned` successes in `trials` trials when the success probability is
+/// `fraction` up to an absolute error `tolerance`: the two-sided binomial p-value at the
+/// probability in [fraction − tolerance, fraction + tolerance] ∩ [0, 1] nearest to
+/// returned/trials (the most favourable one). 0 when that interval is empty (a pdf that
+/// integrates to more than 1 + tolerance, or a negative or non-finite one).
+pub fn fraction_p_value(returned: u64, trials: u64, fraction: f64, tolerance: f64) -> f64 {
+    let (lo, hi) = (
+        (fraction - tolerance).max(0.0),
+        (fraction + tolerance).min(1.0),
+    );
+    if !fraction.is_finite() || !(lo <= hi) || trials == 0 {
+        return 0.0;
+    }
+    let observed = returned as f64 / trials as f64;
+    binomial_two_sided_p(returned, trials, observed.clamp(lo, hi))
+}
+
 /// Runs the χ² test: `samples` trials of `sample` (given the test's own fixed-seed generator;
 /// `None` means the trial produced no direction), binned on `grid`, against `pdf` (a density
-/// over solid angle, per trial).
+/// over solid angle, per trial), and the test of the fraction of trials that return a direction
+/// against ∫pdf.
 pub fn chi2_test(
     grid: &SphericalGrid,
     samples: usize,
@@ -245,19 +322,18 @@ pub fn chi2_test(
 ) -> Chi2Outcome {
     let mut observed = vec![0f64; grid.cell_count()];
     let mut rng = Pcg32::new(seed, 0xC0FFEE);
+    let mut returned = 0u64;
     for _ in 0..samples {
         if let Some(w) = sample(&mut rng) {
             if !w.is_finite() || (w.length() - 1.0).abs() > 1e-3 {
-                return Chi2Outcome {
-                    statistic: f64::INFINITY,
-                    dof: 0,
-                    p_value: 0.0,
-                    failure: Some(format!(
-                        "sampler returned a non-unit or non-finite direction {w}"
-                    )),
-                };
+                return Chi2Outcome::failed(
+                    format!("sampler returned a non-unit or non-finite direction {w}"),
+                    samples as u64,
+                    returned,
+                );
             }
             observed[grid.cell_of(w)] += 1.0;
+            returned += 1;
         }
     }
     let expected: Vec<f64> = integrate_cells(grid, &pdf, 1e-7)
@@ -267,15 +343,20 @@ pub fn chi2_test(
     chi2_from_counts(&observed, &expected, 5.0, samples as f64)
 }
 
-/// Pearson's test on given observed and expected counts, pooling cells whose expected count is
-/// below `min_expected` (pbrt-v4's scheme). Observations in cells of zero expected count fail
-/// the test when they exceed `total × 1e-5` (room for rounding at cell boundaries).
+/// Pearson's test on given observed and expected counts out of `total` trials, pooling cells
+/// whose expected count is below `min_expected` (pbrt-v4's scheme), and the sampled-fraction
+/// test of Σ observed against `total` · Σ expected / `total` (see the module documentation).
+/// Observations in cells of zero expected count fail the test when they exceed `total × 1e-5`
+/// (room for rounding at cell boundaries); fewer than two cells with positive expected count
+/// (zero degrees of freedom: nothing is tested) fail it too.
 pub fn chi2_from_counts(
     observed: &[f64],
     expected: &[f64],
     min_expected: f64,
     total: f64,
 ) -> Chi2Outcome {
+    let trials = total.round() as u64;
+    let returned = observed.iter().sum::<f64>().round() as u64;
     let mut order: Vec<usize> = (0..observed.len()).collect();
     order.sort_by(|&a, &b| expected[a].total_cmp(&expected[b]));
     let (mut pooled_obs, mut pooled_exp, mut pooled_cells) = (0.0, 0.0, 0usize);
@@ -283,25 +364,19 @@ pub fn chi2_from_counts(
     for &i in &order {
         let (o, e) = (observed[i], expected[i]);
         if !(e >= 0.0) || !e.is_finite() {
-            return Chi2Outcome {
-                statistic: f64::INFINITY,
-                dof: 0,
-                p_value: 0.0,
-                failure: Some(format!(
-                    "expected count of cell {i} is {e}: the pdf is not finite"
-                )),
-            };
+            return Chi2Outcome::failed(
+                format!("expected count of cell {i} is {e}: the pdf is not finite"),
+                trials,
+                returned,
+            );
         }
         if e == 0.0 {
             if o > total * 1e-5 {
-                return Chi2Outcome {
-                    statistic: f64::INFINITY,
-                    dof: 0,
-                    p_value: 0.0,
-                    failure: Some(format!(
-                        "{o} samples in cell {i}, where the pdf integrates to 0"
-                    )),
-                };
+                return Chi2Outcome::failed(
+                    format!("{o} samples in cell {i}, where the pdf integrates to 0"),
+                    trials,
+                    returned,
+                );
             }
         } else if e < min_expected || (pooled_exp > 0.0 && pooled_exp < min_expected) {
             pooled_obs += o;
@@ -316,116 +391,33 @@ pub fn chi2_from_counts(
         chsq += (pooled_obs - pooled_exp) * (pooled_obs - pooled_exp) / pooled_exp;
         dof += 1;
     }
-    let dof = dof.saturating_sub(1);
-    let p_value = if dof == 0 {
-        1.0
-    } else {
-        chi2_survival(chsq, dof as f64)
-    };
+    if dof < 2 {
+        return Chi2Outcome::failed(
+            format!(
+                "zero degrees of freedom: {returned} of {trials} trials returned a direction, \
+                 and the pdf puts mass in {dof} (pooled) cell(s); nothing was tested"
+            ),
+            trials,
+            returned,
+        );
+    }
+    let dof = dof - 1;
+    let expected_fraction = expected.iter().sum::<f64>() / total;
     Chi2Outcome {
         statistic: chsq,
         dof,
-        p_value,
+        p_value: chi2_survival(chsq, dof as f64),
+        trials,
+        returned,
+        expected_fraction,
+        fraction_p_value: fraction_p_value(returned, trials, expected_fraction, INTEGRAL_TOLERANCE),
         failure: None,
     }
-}
-
-/// Šidák's per-test significance for `tests` independent tests at family-wise level `alpha`:
-/// 1 − (1 − α)^(1/tests).
-pub fn sidak(alpha: f64, tests: usize) -> f64 {
-    1.0 - (1.0 - alpha).powf(1.0 / tests as f64)
-}
-
-/// ln Γ(x) for x > 0 (Lanczos approximation, g = 7, n = 9; ~15 significant digits).
-pub fn ln_gamma(x: f64) -> f64 {
-    const G: f64 = 7.0;
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        return (PI / (PI * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let mut a = C[0];
-    let t = x + G + 0.5;
-    for (i, c) in C.iter().enumerate().skip(1) {
-        a += c / (x + i as f64);
-    }
-    0.5 * (2.0 * PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
-}
-
-/// The regularised upper incomplete gamma function Q(a, x) = Γ(a, x)/Γ(a), by its series for
-/// x < a + 1 and Lentz's continued fraction otherwise (Numerical Recipes §6.2).
-pub fn gamma_q(a: f64, x: f64) -> f64 {
-    if x <= 0.0 {
-        return 1.0;
-    }
-    let ln_prefactor = -x + a * x.ln() - ln_gamma(a);
-    if x < a + 1.0 {
-        let (mut sum, mut term, mut ap) = (1.0 / a, 1.0 / a, a);
-        for _ in 0..10_000 {
-            ap += 1.0;
-            term *= x / ap;
-            sum += term;
-            if term.abs() < sum.abs() * 1e-15 {
-                break;
-            }
-        }
-        (1.0 - sum * ln_prefactor.exp()).clamp(0.0, 1.0)
-    } else {
-        let tiny = 1e-300;
-        let mut b = x + 1.0 - a;
-        let mut c = 1.0 / tiny;
-        let mut d = 1.0 / b;
-        let mut h = d;
-        for i in 1..10_000 {
-            let an = -(i as f64) * (i as f64 - a);
-            b += 2.0;
-            d = an * d + b;
-            if d.abs() < tiny {
-                d = tiny;
-            }
-            c = b + an / c;
-            if c.abs() < tiny {
-                c = tiny;
-            }
-            d = 1.0 / d;
-            let delta = d * c;
-            h *= delta;
-            if (delta - 1.0).abs() < 1e-15 {
-                break;
-            }
-        }
-        (ln_prefactor.exp() * h).clamp(0.0, 1.0)
-    }
-}
-
-/// P(X ≥ x) for X ~ χ² with `dof` degrees of freedom.
-pub fn chi2_survival(x: f64, dof: f64) -> f64 {
-    gamma_q(0.5 * dof, 0.5 * x)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn survival_function_matches_tables() {
-        // Critical values from standard χ² tables.
-        assert!((chi2_survival(3.841_459, 1.0) - 0.05).abs() < 1e-6);
-        assert!((chi2_survival(18.307_04, 10.0) - 0.05).abs() < 1e-6);
-        assert!((chi2_survival(135.806_7, 100.0) - 0.01).abs() < 1e-6);
-        assert!((chi2_survival(2.0, 2.0) - (-1.0f64).exp()).abs() < 1e-12);
-        assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-12);
-    }
 
     #[test]
     fn simpson_integrates_smooth_and_peaked_functions() {
@@ -439,5 +431,91 @@ mod tests {
             30,
         );
         assert!((g - (2.0 * PI * 1e-4).sqrt()).abs() < 1e-8);
+    }
+
+    use crate::warp::{pdf_uniform_sphere, sample_uniform_sphere};
+
+    const N: usize = 200_000;
+    const SIG: f64 = 0.01;
+
+    fn uniform(r: &mut Pcg32) -> Vec3 {
+        sample_uniform_sphere(r.next_2d())
+    }
+
+    fn uniform_pdf(_: Vec3) -> f64 {
+        pdf_uniform_sphere().value() as f64
+    }
+
+    #[test]
+    fn a_correct_sampler_passes_also_when_it_fails_half_the_time() {
+        let grid = SphericalGrid::sphere(8);
+        let o = chi2_test(&grid, N, 1, |r| Some(uniform(r)), uniform_pdf);
+        assert!(o.passes(SIG), "{o}");
+        assert_eq!(o.returned, N as u64);
+        // Half the trials fail, and the pdf integrates to 1/2: consistent.
+        let o = chi2_test(
+            &grid,
+            N,
+            2,
+            |r| {
+                let w = uniform(r);
+                (r.next_f32() < 0.5).then_some(w)
+            },
+            |w| 0.5 * uniform_pdf(w),
+        );
+        assert!(o.passes(SIG), "{o}");
+        assert!((o.expected_fraction - 0.5).abs() < 1e-6, "{o}");
+    }
+
+    #[test]
+    fn no_samples_and_no_density_is_a_failure_not_p_1() {
+        let o = chi2_test(&SphericalGrid::sphere(8), N, 3, |_| None, |_| 0.0);
+        assert!(!o.passes(SIG), "{o}");
+        assert!(
+            o.failure
+                .as_deref()
+                .unwrap()
+                .contains("zero degrees of freedom")
+        );
+        // All expected mass in one cell is nothing to test either.
+        let o = chi2_from_counts(&[0.0, 10.0, 0.0], &[0.0, 10.0, 0.0], 5.0, 10.0);
+        assert!(!o.passes(SIG), "{o}");
+    }
+
+    #[test]
+    fn a_sampler_that_drops_samples_fails_on_its_fraction() {
+        let grid = SphericalGrid::sphere(8);
+        // 1 % of the samples dropped uniformly: the shape of the histogram is unchanged.
+        let o = chi2_test(
+            &grid,
+            N,
+            4,
+            |r| {
+                let w = uniform(r);
+                (r.next_f32() >= 0.01).then_some(w)
+            },
+            uniform_pdf,
+        );
+        assert!(!o.passes(SIG), "{o}");
+        assert!(o.fraction_p_value < 1e-100, "{o}");
+        // A pdf that integrates to 1.01 with a sampler that never fails.
+        let o = chi2_test(&grid, N, 5, |r| Some(uniform(r)), |w| 1.01 * uniform_pdf(w));
+        assert!(!o.passes(SIG), "{o}");
+        assert_eq!(o.fraction_p_value, 0.0, "{o}");
+    }
+
+    #[test]
+    fn fraction_p_value_grants_the_tolerance() {
+        // 10⁶ trials, all returned, quadrature says 1 − 5·10⁻⁵: within the tolerance.
+        assert_eq!(
+            fraction_p_value(1_000_000, 1_000_000, 1.0 - 5e-5, 1e-4),
+            1.0
+        );
+        // ... but not 1 − 2·10⁻⁴ (P′ = 1 − 10⁻⁴ expects 100 failures, 0 seen).
+        assert!(fraction_p_value(1_000_000, 1_000_000, 1.0 - 2e-4, 1e-4) < 1e-40);
+        assert_eq!(fraction_p_value(0, 1000, 0.0, 1e-4), 1.0);
+        assert_eq!(fraction_p_value(0, 1000, 1.0, 1e-4), 0.0);
+        assert_eq!(fraction_p_value(10, 10, 1.0 + 2e-4, 1e-4), 0.0);
+        assert_eq!(fraction_p_value(5, 10, f64::NAN, 1e-4), 0.0);
     }
 }

@@ -6,16 +6,21 @@
 //! it is a density in (as in pbrt-v4's `sampling.h`).
 //!
 //! The [`chi2`] module holds the goodness-of-fit harness (pbrt-v4 `bsdfs_test.cpp`, Mitsuba
-//! `chi2.py`) that the crates above use to test their own samplers.
+//! `chi2.py`) that the crates above use to test their own samplers, and [`stats`] the statistics
+//! (Šidák corrections, z-tests, binomial and χ² tails, moments, the skewness rule) that it and the
+//! estimator tests share.
 
 pub mod chi2;
+pub mod color;
 pub mod distribution;
 pub mod frame;
 pub mod measure;
 pub mod rng;
 pub mod sampler;
+pub mod stats;
 pub mod warp;
 
+pub use color::luminance;
 pub use distribution::AliasTable;
 pub use frame::Frame;
 pub use measure::{PdfArea, PdfSolidAngle, area_to_solid_angle};

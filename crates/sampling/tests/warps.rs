@@ -5,7 +5,8 @@
 
 use glam::{DVec3, Vec2, Vec3};
 use std::f64::consts::PI;
-use veach_sampling::chi2::{SphericalGrid, chi2_from_counts, chi2_test, integrate_sphere, sidak};
+use veach_sampling::chi2::{SphericalGrid, chi2_from_counts, chi2_test, integrate_sphere};
+use veach_sampling::stats::sidak;
 use veach_sampling::warp::*;
 use veach_sampling::{AliasTable, Pcg32};
 
@@ -159,14 +160,19 @@ fn hits_triangle(p: DVec3, w: DVec3, v: &[Vec3; 3]) -> bool {
     b1 >= 0.0 && b2 >= 0.0 && b1 + b2 <= 1.0 && t > 0.0
 }
 
-fn spherical_triangle_case(name: &str, p: Vec3, v: [Vec3; 3], seed: u64) {
+/// The χ² case of a spherical triangle, binned on a cap of `res` = (θ′, φ′) cells about its
+/// centroid. The pdf is discontinuous at the edges, and the harness's quadrature sees each cell
+/// through a few Simpson points: a cell whose points all miss a corner sliver integrates it to 0.
+/// The sampled-fraction test measures the mass so lost (returned fraction 1 against ∫pdf), so
+/// each case uses a grid on which it is below the harness's `INTEGRAL_TOLERANCE`.
+fn spherical_triangle_case(name: &str, p: Vec3, v: [Vec3; 3], res: (usize, usize), seed: u64) {
     let centroid = (v[0] + v[1] + v[2]) / 3.0 - p;
     let axis = centroid.normalize();
     let max_angle = v
         .iter()
         .map(|x| (*x - p).normalize().dot(axis).clamp(-1.0, 1.0).acos())
         .fold(0.0f32, f32::max) as f64;
-    let grid = SphericalGrid::cap(axis, (max_angle * 1.2).min(PI), 12, 24);
+    let grid = SphericalGrid::cap(axis, (max_angle * 1.2).min(PI), res.0, res.1);
     let omega = spherical_triangle_solid_angle(p, &v) as f64;
     let mut misses = 0usize;
     let o = chi2_test(
@@ -208,6 +214,7 @@ fn chi2_spherical_triangle() {
             Vec3::new(1.0, -0.3, 2.2),
             Vec3::new(0.2, 1.0, 1.8),
         ],
+        (12, 24),
         10,
     );
     // Large: subtends about a quarter of the hemisphere.
@@ -219,10 +226,14 @@ fn chi2_spherical_triangle() {
             Vec3::new(3.0, -3.0, 0.5),
             Vec3::new(0.0, 3.0, 0.5),
         ],
+        (12, 24),
         11,
     );
     // Tiny: Ω ≈ 4e-4 sr, just above `SPHERICAL_TRIANGLE_MIN_SOLID_ANGLE`, the smallest solid
-    // angle for which the f32 map is trusted (below it, lights sample the area instead).
+    // angle for which the f32 map is trusted (below it, lights sample the area instead). On
+    // 12 × 24 cells the quadrature loses 2.5e-4 of ∫pdf between its points (the fraction test
+    // fails there: 10⁶ of 10⁶ samples returned against an expected fraction of 0.99975; the f32
+    // solid angle is accurate to 1.3e-8), on 24 × 48 cells 2.6e-5.
     spherical_triangle_case(
         "spherical triangle tiny",
         p,
@@ -231,6 +242,7 @@ fn chi2_spherical_triangle() {
             Vec3::new(0.028, 0.0, 1.0),
             Vec3::new(0.0, 0.028, 1.0),
         ],
+        (24, 48),
         12,
     );
     // Near-degenerate sliver (20:1): one vertex close to the opposite edge. Thinner slivers
@@ -244,6 +256,7 @@ fn chi2_spherical_triangle() {
             Vec3::new(1.0, 0.0, 1.0),
             Vec3::new(0.0, 0.1, 1.0),
         ],
+        (12, 24),
         13,
     );
 }

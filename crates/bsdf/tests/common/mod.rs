@@ -259,7 +259,7 @@ pub fn integration_cases() -> Vec<Case> {
 
 /// The per-case significance: Šidák's correction of [`FAMILY_SIGNIFICANCE`] over all cases.
 pub fn case_significance() -> f64 {
-    veach_sampling::chi2::sidak(FAMILY_SIGNIFICANCE, chi2_cases().len())
+    veach_sampling::stats::sidak(FAMILY_SIGNIFICANCE, chi2_cases().len())
 }
 
 /// One draw of `bsdf.sample` from the harness's generator (uc first, then u).
