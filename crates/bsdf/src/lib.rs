@@ -171,12 +171,9 @@ impl From<GgxMetalRough> for Bsdf {
     }
 }
 
-/// Relative luminance of a linear Rec. 709 / sRGB colour (ITU-R BT.709 weights). All weights are
-/// positive, so a non-negative colour has zero luminance only if it is black.
-#[inline]
-pub fn luminance(c: Vec3) -> f32 {
-    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
-}
+/// Relative luminance of a linear Rec. 709 / sRGB colour (the one definition, in
+/// `veach-sampling`).
+pub use veach_sampling::luminance;
 
 /// Whether `w` points strictly above the surface (`w.z > 0`; false for NaN).
 #[inline]

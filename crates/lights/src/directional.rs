@@ -5,7 +5,6 @@ use crate::{
 };
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
-use veach_sampling::PdfSolidAngle;
 
 /// Light arriving from a single direction at infinity with irradiance `E` (W/m² on a surface
 /// perpendicular to it). A delta light: `sample_li` gives `wi = −direction_of_travel`,
@@ -57,18 +56,6 @@ impl DirectionalLight {
             li: self.irradiance,
             pdf: LightPdf::Delta,
         })
-    }
-
-    /// 0: BSDF sampling never finds a directional light.
-    #[inline]
-    pub fn pdf_li(&self, _sp: &ShadingPoint, _wi: Vec3, _p_light: Vec3) -> PdfSolidAngle {
-        PdfSolidAngle::ZERO
-    }
-
-    /// 0: a directional light cannot be hit.
-    #[inline]
-    pub fn le(&self, _p_light: Vec3, _n_light: Vec3, _w: Vec3) -> Vec3 {
-        Vec3::ZERO
     }
 
     /// Power through the scene's cross-section, `π R² E` (E luminance-weighted).

@@ -79,6 +79,8 @@ pub use triangle::{
 
 use glam::{Vec2, Vec3};
 pub use veach_sampling::PdfSolidAngle;
+/// Relative luminance of linear Rec. 709 RGB (the one definition, in `veach-sampling`).
+pub use veach_sampling::luminance;
 
 /// The point being lit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -150,12 +152,6 @@ pub struct LightSample {
     pub pdf: LightPdf,
 }
 
-/// Relative luminance of linear Rec. 709 RGB: `0.2126 R + 0.7152 G + 0.0722 B` (ITU-R BT.709).
-#[inline]
-pub fn luminance(c: Vec3) -> f32 {
-    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
-}
-
 /// A light source.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Light {
@@ -171,6 +167,20 @@ pub enum Light {
     Directional(DirectionalLight),
     /// A constant environment at infinity.
     Environment(ConstantEnvironment),
+}
+
+/// Dispatches to the light types that can be hit (area lights and the environment); the delta
+/// lights (point, spot, directional), which no ray can find, give `$delta`. The one place where
+/// a delta light's `pdf_li` and `le` are 0.
+macro_rules! dispatch_hittable {
+    ($self:expr, $l:ident => $e:expr, delta => $delta:expr) => {
+        match $self {
+            Light::Triangle($l) => $e,
+            Light::Sphere($l) => $e,
+            Light::Environment($l) => $e,
+            Light::Point(_) | Light::Spot(_) | Light::Directional(_) => $delta,
+        }
+    };
 }
 
 macro_rules! dispatch {
@@ -204,14 +214,17 @@ impl Light {
     /// the light's solid angle that is not re-checked.
     #[inline]
     pub fn pdf_li(&self, sp: &ShadingPoint, wi: Vec3, p_light: Vec3) -> PdfSolidAngle {
-        dispatch!(self, l => l.pdf_li(sp, wi, p_light))
+        // A delta light is never found by BSDF sampling: its light technique has no density at
+        // any direction a BSDF sample can take.
+        dispatch_hittable!(self, l => l.pdf_li(sp, wi, p_light), delta => PdfSolidAngle::ZERO)
     }
 
     /// Emitted radiance leaving `p_light` (normal `n_light`) in direction `w` (toward the
     /// viewer). 0 for delta lights. For the environment: the radiance arriving along `-w`.
     #[inline]
     pub fn le(&self, p_light: Vec3, n_light: Vec3, w: Vec3) -> Vec3 {
-        dispatch!(self, l => l.le(p_light, n_light, w))
+        // A delta light cannot be hit: it emits nothing along any ray.
+        dispatch_hittable!(self, l => l.le(p_light, n_light, w), delta => Vec3::ZERO)
     }
 
     /// Total emitted power (luminance-weighted, Rec. 709, in W for unit-luminance RGB), for
@@ -224,10 +237,7 @@ impl Light {
     /// True for lights described by a delta distribution (point, spot, directional).
     #[inline]
     pub fn is_delta(&self) -> bool {
-        matches!(
-            self,
-            Light::Point(_) | Light::Spot(_) | Light::Directional(_)
-        )
+        dispatch_hittable!(self, _l => false, delta => true)
     }
 
     /// True for lights at infinity (directional, environment), which no ray can hit at a finite

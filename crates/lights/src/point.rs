@@ -3,7 +3,6 @@
 use crate::{LightPdf, LightSample, ShadingPoint, luminance, sanitize_color};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
-use veach_sampling::PdfSolidAngle;
 
 /// The range window of `KHR_lights_punctual`'s recommended implementation,
 /// `clamp(1 − (d / range)⁴, 0, 1)`, by which the inverse-square falloff is multiplied so that
@@ -73,18 +72,6 @@ impl PointLight {
         delta_sample_toward(self.position, sp.p, |_, d| {
             self.intensity * range_window(d, self.range)
         })
-    }
-
-    /// 0: BSDF sampling never finds a point light.
-    #[inline]
-    pub fn pdf_li(&self, _sp: &ShadingPoint, _wi: Vec3, _p_light: Vec3) -> PdfSolidAngle {
-        PdfSolidAngle::ZERO
-    }
-
-    /// 0: a point light cannot be hit.
-    #[inline]
-    pub fn le(&self, _p_light: Vec3, _n_light: Vec3, _w: Vec3) -> Vec3 {
-        Vec3::ZERO
     }
 
     /// Power 4π I (I luminance-weighted; the range window is ignored).

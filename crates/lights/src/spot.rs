@@ -4,7 +4,6 @@ use crate::point::{delta_sample_toward, range_window, sanitize_range};
 use crate::{LightSample, ShadingPoint, luminance, sanitize_color};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
-use veach_sampling::PdfSolidAngle;
 
 /// A spot light: a point light of intensity `I` restricted to a cone about `direction`, with
 /// the smooth angular falloff of the `KHR_lights_punctual` reference implementation and its
@@ -110,18 +109,6 @@ impl SpotLight {
         delta_sample_toward(self.position, sp.p, |wi, d| {
             self.intensity * (self.falloff(self.direction.dot(-wi)) * range_window(d, self.range))
         })
-    }
-
-    /// 0: BSDF sampling never finds a spot light.
-    #[inline]
-    pub fn pdf_li(&self, _sp: &ShadingPoint, _wi: Vec3, _p_light: Vec3) -> PdfSolidAngle {
-        PdfSolidAngle::ZERO
-    }
-
-    /// 0: a spot light cannot be hit.
-    #[inline]
-    pub fn le(&self, _p_light: Vec3, _n_light: Vec3, _w: Vec3) -> Vec3 {
-        Vec3::ZERO
     }
 
     /// pbrt-v4's estimate of the power, `2π I (1 − (cos θinner + cos θouter)/2)`: full
