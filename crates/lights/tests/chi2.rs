@@ -2,8 +2,12 @@
 //! (found as an integrator finds it: intersect the ray with the light, then ask `pdf_li`).
 //!
 //! Each positive case runs at family-wise significance 0.01, Šidák-corrected over the
-//! [`CASES`] cases of this file; the negative cases (deliberately wrong pdfs) must fail at the
-//! same per-case significance. Run with `--nocapture` to see every p-value.
+//! [`CASES`] cases of this file; the negative cases (deliberately wrong pdfs, a sampler that
+//! never returns a sample, one that drops some) must fail at the same per-case significance.
+//! The first cases probe the lights from points without a normal (`ShadingPoint::at`); the
+//! `chi2_*_with_normal` cases from points on a surface, with the light straddling the surface's
+//! horizon, behind it, or (two-sided) seen from its back. Run with `--nocapture` to see every
+//! p-value.
 
 mod common;
 
@@ -11,10 +15,11 @@ use common::{angle_between, pdf_of};
 use glam::{DVec3, Vec3};
 use std::f64::consts::PI;
 use veach_lights::{Light, ShadingPoint, SphereLight, TriangleLight, TriangleSampling};
-use veach_sampling::chi2::{Chi2Outcome, SphericalGrid, chi2_test, sidak};
+use veach_sampling::chi2::{Chi2Outcome, SphericalGrid, chi2_test};
+use veach_sampling::stats::sidak;
 
 /// Number of positive χ² cases in this file (for the Šidák correction).
-const CASES: usize = 15;
+const CASES: usize = 21;
 const SAMPLES: usize = 1_000_000;
 
 fn significance() -> f64 {
@@ -154,6 +159,12 @@ fn triangle_case(i: usize) -> TriangleCase {
 }
 
 fn triangle_chi2(i: usize, sampling: TriangleSampling, seed: u64) {
+    triangle_chi2_at(i, sampling, None, seed);
+}
+
+/// The χ² case `i` of [`triangle_case`], at a point without a normal or, with `normal`, on a
+/// surface of that normal.
+fn triangle_chi2_at(i: usize, sampling: TriangleSampling, normal: Option<Vec3>, seed: u64) {
     let c = triangle_case(i);
     let t = TriangleLight::new(c.v, Vec3::splat(2.0), c.two_sided, sampling).unwrap();
     let used = t.technique_at(c.sp);
@@ -184,18 +195,20 @@ fn triangle_chi2(i: usize, sampling: TriangleSampling, seed: u64) {
         }
         _ => triangle_grid(c.sp, &c.v),
     };
+    let sp = match normal {
+        Some(n) => ShadingPoint {
+            p: c.sp,
+            n: n.normalize(),
+        },
+        None => ShadingPoint::at(c.sp),
+    };
     let name = format!(
-        "triangle {} [{sampling:?} → {used:?}, Ω = {:.3e} sr]",
+        "triangle {} [{sampling:?} → {used:?}, Ω = {:.3e} sr, n = {}]",
         c.name,
-        t.solid_angle(c.sp)
+        t.solid_angle(c.sp),
+        sp.n
     );
-    check(
-        &name,
-        &Light::Triangle(t),
-        ShadingPoint::at(c.sp),
-        &grid,
-        seed,
-    );
+    check(&name, &Light::Triangle(t), sp, &grid, seed);
 }
 
 #[test]
@@ -236,16 +249,33 @@ fn chi2_triangle_two_sided_back() {
 }
 
 fn sphere_outside(name: &str, radius: f32, r_over_d: f32, margin: f64, seed: u64) {
+    sphere_outside_at(name, radius, r_over_d, margin, |_| Vec3::ZERO, seed);
+}
+
+/// The sphere case at a shading point whose normal is `normal(dir)`, `dir` the unit direction
+/// from the centre to the shading point (`Vec3::ZERO`: no normal).
+fn sphere_outside_at(
+    name: &str,
+    radius: f32,
+    r_over_d: f32,
+    margin: f64,
+    normal: impl Fn(Vec3) -> Vec3,
+    seed: u64,
+) {
     let center = Vec3::new(0.2, -0.1, 0.3);
     let dir = Vec3::new(0.3, -0.7, 0.5).normalize();
-    let sp = center + dir * (radius / r_over_d);
+    let p = center + dir * (radius / r_over_d);
     let s = SphereLight::new(center, radius, Vec3::ONE).unwrap();
-    assert!(!s.is_inside(sp));
-    let grid = sphere_grid(sp, center, radius, margin);
+    assert!(!s.is_inside(p));
+    let grid = sphere_grid(p, center, radius, margin);
+    let sp = ShadingPoint {
+        p,
+        n: normal(dir).normalize_or_zero(),
+    };
     check(
-        &format!("sphere outside {name} (r/d = {r_over_d})"),
+        &format!("sphere outside {name} (r/d = {r_over_d}, n = {})", sp.n),
         &Light::Sphere(s),
-        ShadingPoint::at(sp),
+        sp,
         &grid,
         seed,
     );
@@ -279,6 +309,161 @@ fn chi2_sphere_inside() {
         &SphericalGrid::sphere(16),
         33,
     );
+}
+
+/// The normal case's shading point on a surface of normal +y: of the triangle's vertices, one
+/// lies above the surface's horizon and two below it, so the light straddles the horizon.
+#[test]
+fn chi2_triangle_straddling_the_horizon_with_normal() {
+    let sp = triangle_case(0).sp;
+    let above = normal_triangle()
+        .iter()
+        .filter(|v| (**v - sp).dot(Vec3::Y) > 0.0)
+        .count();
+    assert_eq!(above, 1);
+    triangle_chi2_at(0, TriangleSampling::Area, Some(Vec3::Y), 50);
+    triangle_chi2_at(0, TriangleSampling::SolidAngle, Some(Vec3::Y), 51);
+}
+
+/// The two-sided triangle seen from its back, from a surface that faces it.
+#[test]
+fn chi2_two_sided_triangle_back_with_normal() {
+    let c = triangle_case(5);
+    let toward = (c.v[0] + c.v[1] + c.v[2]) / 3.0 - c.sp;
+    triangle_chi2_at(5, TriangleSampling::Area, Some(toward), 52);
+    triangle_chi2_at(5, TriangleSampling::SolidAngle, Some(toward), 53);
+}
+
+/// The moderate sphere from a surface whose horizon cuts it in half (normal ⟂ the direction to
+/// the centre), and from one that faces away from it (the light is entirely below the horizon:
+/// the light's technique does not cull by the receiver's normal, the integrator's cosine does).
+#[test]
+fn chi2_sphere_outside_with_normal() {
+    sphere_outside_at(
+        "moderate, straddling the horizon",
+        1.0,
+        1.0 / 3.0,
+        1.1,
+        |dir| dir.cross(Vec3::Z),
+        54,
+    );
+    sphere_outside_at(
+        "moderate, behind the surface",
+        1.0,
+        1.0 / 3.0,
+        1.1,
+        |dir| dir,
+        55,
+    );
+}
+
+/// A surface point inside a sphere light.
+#[test]
+fn chi2_sphere_inside_with_normal() {
+    let center = Vec3::new(0.2, -0.1, 0.3);
+    let p = center + Vec3::new(0.3, -0.2, 0.4);
+    let s = SphereLight::new(center, 1.0, Vec3::ONE).unwrap();
+    assert!(s.is_inside(p));
+    let sp = ShadingPoint {
+        p,
+        n: Vec3::new(-0.2, 0.9, 0.4).normalize(),
+    };
+    check(
+        "sphere inside (area sampling), n = (-0.2, 0.9, 0.4)/|.|",
+        &Light::Sphere(s),
+        sp,
+        &SphericalGrid::sphere(16),
+        56,
+    );
+}
+
+/// A one-sided triangle seen from its back, from a surface facing it: `sample_li` never
+/// returns a sample and `pdf_li` is 0 everywhere. That is correct, but it is no χ² test: there
+/// are no degrees of freedom, and the harness must say so (it used to report p = 1 and pass,
+/// so that a light that never returns a sample passed its χ² test).
+#[test]
+fn negative_one_sided_back_has_nothing_to_test() {
+    let v = normal_triangle();
+    let t = TriangleLight::new(v, Vec3::ONE, false, TriangleSampling::SolidAngle).unwrap();
+    let p = Vec3::new(0.3, 0.1, -1.2);
+    assert!(t.normal().dot(p - v[0]) < 0.0, "the point is behind");
+    let sp = ShadingPoint { p, n: Vec3::Z };
+    let light = Light::Triangle(t);
+    let o = run(&light, sp, &triangle_grid(p, &v), 42);
+    report(
+        "NEGATIVE one-sided triangle from behind (no samples, pdf 0)",
+        &o,
+    );
+    assert_eq!(o.returned, 0, "{o}");
+    assert!(
+        !o.passes(significance()),
+        "nothing was tested, yet it passed: {o}"
+    );
+}
+
+/// A light "sampler" that never returns a sample, against the light's true pdf: must fail.
+#[test]
+fn negative_sampler_that_never_samples_fails() {
+    let v = normal_triangle();
+    let sp = ShadingPoint {
+        p: Vec3::new(1.5, 0.8, 1.5),
+        n: Vec3::Y,
+    };
+    let light = Light::Triangle(
+        TriangleLight::new(v, Vec3::ONE, false, TriangleSampling::SolidAngle).unwrap(),
+    );
+    let o = chi2_test(
+        &triangle_grid(sp.p, &v),
+        SAMPLES,
+        43,
+        |_| None,
+        |w| pdf_of(&light, &sp, w),
+    );
+    report("NEGATIVE sampler that always returns None", &o);
+    assert!(
+        !o.passes(significance()),
+        "a sampler without samples passed: {o}"
+    );
+}
+
+/// The light's own samples with a fraction dropped at random (returned as `None`) while the pdf
+/// still integrates to 1: must fail. At 5 % both tests see it; at 0.5 % the histogram's shape is
+/// unchanged and only the sampled-fraction test can (the χ² statistic moves by 0.5 %² · N = 25
+/// against its own spread √(2 dof) ≈ 29).
+#[test]
+fn negative_sampler_that_drops_samples_fails() {
+    let v = normal_triangle();
+    let sp = ShadingPoint {
+        p: Vec3::new(1.5, 0.8, 1.5),
+        n: Vec3::Y,
+    };
+    let light = Light::Triangle(
+        TriangleLight::new(v, Vec3::ONE, false, TriangleSampling::SolidAngle).unwrap(),
+    );
+    for (drop, seed) in [(0.05f32, 44), (0.005, 45)] {
+        let o = chi2_test(
+            &triangle_grid(sp.p, &v),
+            SAMPLES,
+            seed,
+            |r| {
+                let s = light.sample_li(&sp, r.next_2d())?;
+                (r.next_f32() >= drop).then_some(s.wi)
+            },
+            |w| pdf_of(&light, &sp, w),
+        );
+        report(
+            &format!("NEGATIVE sampler dropping {}% of its samples", drop * 100.0),
+            &o,
+        );
+        assert!(
+            !o.passes(significance()),
+            "a sampler dropping {drop} passed: {o}"
+        );
+        assert!(
+            o.fraction_p_value < sidak(significance(), 2),
+            "the fraction test missed a drop of {drop}: {o}"
+        );
+    }
 }
 
 /// Area sampling tested against the area pdf *without* the `1/|cos θ_y|` factor of the

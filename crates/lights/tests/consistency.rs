@@ -54,15 +54,20 @@ fn area_lights() -> Vec<(&'static str, Light)> {
 /// For random shading points (inside and outside the sphere, in front of and behind the
 /// triangles) the sample's pdf is what `pdf_li` reports for its direction and point, its
 /// radiance what `le` reports, and its geometry self-consistent.
+///
+/// Every other shading point lies on a surface with a random unit normal (which the techniques
+/// must not need to be consistent), the others have none.
 #[test]
 fn samples_agree_with_pdf_li_and_le() {
     let mut rng = Pcg32::new(11, 12);
+    let mut normals = Pcg32::new(13, 14);
     for (name, light) in area_lights() {
         let (mut produced, mut misses, mut trials) = (0usize, 0usize, 0usize);
-        for _ in 0..2000 {
+        for k in 0..2000 {
+            let n = veach_sampling::warp::sample_uniform_sphere(normals.next_2d());
             let sp = ShadingPoint {
                 p: (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5) * 6.0,
-                n: Vec3::ZERO,
+                n: if k % 2 == 1 { n } else { Vec3::ZERO },
             };
             for _ in 0..16 {
                 trials += 1;
@@ -112,16 +117,19 @@ fn samples_agree_with_pdf_li_and_le() {
 
 /// Directions found by "BSDF sampling" (uniform directions that hit the light) get a positive
 /// pdf_li wherever sample_li produces samples, and the same pdf as the light's own sample
-/// would for techniques whose density is constant.
+/// would for techniques whose density is constant. Every other point has a random normal.
 #[test]
 fn pdf_li_is_positive_for_hits_from_lit_points() {
     let mut rng = Pcg32::new(21, 22);
+    let mut normals = Pcg32::new(23, 24);
     for (name, light) in area_lights() {
         let mut hits = 0;
-        for _ in 0..500 {
-            let sp = ShadingPoint::at(
-                (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5) * 6.0,
-            );
+        for k in 0..500 {
+            let n = veach_sampling::warp::sample_uniform_sphere(normals.next_2d());
+            let sp = ShadingPoint {
+                p: (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5) * 6.0,
+                n: if k % 2 == 1 { n } else { Vec3::ZERO },
+            };
             let lit = (0..8).any(|_| light.sample_li(&sp, rng.next_2d()).is_some());
             for _ in 0..64 {
                 let w = veach_sampling::warp::sample_uniform_sphere(rng.next_2d());
@@ -175,6 +183,73 @@ fn one_sided_triangle_is_dark_from_behind() {
         )
         .is_some()
     );
+}
+
+/// From surface points behind a one-sided triangle, whatever their normal (facing the
+/// triangle, away from it, grazing), the light gives no sample and no density; from surface
+/// points in front of it, with normals facing away from it as well as toward it, it gives a
+/// sample for every u, with the density `pdf_li` reports.
+#[test]
+fn one_sided_triangle_from_surfaces_behind_and_in_front() {
+    let v = [
+        Vec3::new(-1.0, -0.5, 0.2),
+        Vec3::new(1.0, -0.7, -0.1),
+        Vec3::new(0.2, 1.0, 0.3),
+    ];
+    let mut rng = Pcg32::new(31, 32);
+    for sampling in [TriangleSampling::Area, TriangleSampling::SolidAngle] {
+        let t = TriangleLight::new(v, Vec3::ONE, false, sampling).unwrap();
+        let (n_light, centroid) = (t.normal(), (v[0] + v[1] + v[2]) / 3.0);
+        let light = Light::Triangle(t);
+        let (mut behind, mut front) = (0, 0);
+        while behind < 200 || front < 200 {
+            let p = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5) * 4.0;
+            let h = n_light.dot(p - v[0]);
+            if h.abs() < 1e-2 {
+                continue;
+            }
+            let to_light = (centroid - p).normalize();
+            let random = veach_sampling::warp::sample_uniform_sphere(rng.next_2d());
+            let grazing = to_light.cross(random).normalize();
+            for n in [to_light, -to_light, grazing, random] {
+                let sp = ShadingPoint { p, n };
+                for _ in 0..8 {
+                    let s = light.sample_li(&sp, rng.next_2d());
+                    if h < 0.0 {
+                        assert!(
+                            s.is_none(),
+                            "{sampling:?}: a sample from behind at {sp:?}: {s:?}"
+                        );
+                    } else {
+                        let s = s.unwrap_or_else(|| panic!("{sampling:?}: no sample at {sp:?}"));
+                        assert!(sample_is_sane(&s));
+                        let pdf = s.pdf.solid_angle().unwrap();
+                        let again = light.pdf_li(&sp, s.wi, s.p);
+                        assert!(rel_close(pdf.value(), again.value(), 1e-3), "{sp:?}");
+                    }
+                    // The direction to a uniform point of the triangle hits it.
+                    let (a, b) = (rng.next_f32(), rng.next_f32());
+                    let (a, b) = if a + b > 1.0 {
+                        (1.0 - a, 1.0 - b)
+                    } else {
+                        (a, b)
+                    };
+                    let q = v[0] + (v[1] - v[0]) * a + (v[2] - v[0]) * b;
+                    let pdf = light.pdf_li(&sp, (q - p).normalize(), q).value();
+                    if h < 0.0 {
+                        assert_eq!(pdf, 0.0, "{sampling:?}: density from behind at {sp:?}");
+                    } else {
+                        assert!(pdf > 0.0, "{sampling:?}: no density in front at {sp:?}");
+                    }
+                }
+            }
+            if h < 0.0 {
+                behind += 1;
+            } else {
+                front += 1;
+            }
+        }
+    }
 }
 
 #[test]
