@@ -5,11 +5,12 @@
 
 mod common;
 
-use common::{TestScene, lum, z_threshold};
+use common::{TestScene, lum};
 use glam::{DVec3, Vec3};
 use veach_bsdf::Lambert;
 use veach_integrator::{PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy};
 use veach_lights::{PointLight, TriangleSampling};
+use veach_sampling::stats::{z_threshold, z_two_sided};
 
 const RHO: f32 = 0.5;
 const COMPARISONS: usize = 9 + 2 * 9 + 8 + 2;
@@ -99,7 +100,7 @@ fn check_all(name: &str, scene: &TestScene, eye: Vec3, exact: f64, with_bsdf_onl
         let (mean, se) = measure(scene, eye, strategy, 40_000, 100 + i as u64);
         // Deviation in standard errors, after allowing f32 rounding (a few ulps of the
         // accumulated mean; matters only for the near-zero-variance delta-light cases).
-        let dev = ((mean - exact).abs() - F32_ROUNDING * exact).max(0.0) / se;
+        let dev = z_two_sided(mean - exact, se, F32_ROUNDING * exact);
         println!("{name} / {label}: {mean:.6} ± {se:.6} (exact {exact:.6}, {dev:.2} s.e.)");
         assert!(
             dev < z,
@@ -199,7 +200,7 @@ fn delta_light_mean_does_not_grow_with_light_samples() {
         8_000,
         8,
     );
-    let z = (one.0 - ten.0).abs() / (one.1 * one.1 + ten.1 * ten.1).sqrt();
+    let z = z_two_sided(one.0 - ten.0, (one.1 * one.1 + ten.1 * ten.1).sqrt(), 0.0);
     println!(
         "light samples 1: {:.6} ± {:.6}, 10: {:.6} ± {:.6}",
         one.0, one.1, ten.0, ten.1

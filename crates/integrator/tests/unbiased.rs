@@ -5,11 +5,12 @@
 
 mod common;
 
-use common::{TestScene, lum, z_threshold};
+use common::{TestScene, lum};
 use glam::Vec3;
 use veach_bsdf::{Lambert, Ward};
 use veach_integrator::*;
 use veach_lights::PointLight;
+use veach_sampling::stats::{z_threshold, z_two_sided};
 
 const W: u32 = 24;
 const H: u32 = 16;
@@ -98,14 +99,8 @@ fn worst_z(test: &Film, reference: &Film) -> (f64, usize) {
     let (t, r) = (blocks(test), blocks(reference));
     let mut worst = (0.0, 0);
     for (i, ((mt, st), (mr, sr))) in t.iter().zip(&r).enumerate() {
-        let se = (st * st + sr * sr).sqrt();
-        let z = if se > 0.0 {
-            (mt - mr).abs() / se
-        } else if (mt - mr).abs() < 1e-6 {
-            0.0
-        } else {
-            f64::INFINITY
-        };
+        // A rounding allowance of 1e-6 (matters only for blocks without variance).
+        let z = z_two_sided(mt - mr, (st * st + sr * sr).sqrt(), 1e-6);
         if z > worst.0 {
             worst = (z, i);
         }

@@ -249,24 +249,8 @@ impl DirectScene for TestScene {
     }
 }
 
-/// The two-sided z threshold at family-wise level `alpha` over `tests` tests (Šidák), from the
-/// normal tail P(|Z| > z) = erfc(z/√2) = Q(1/2, z²/2), by bisection.
-pub fn z_threshold(alpha: f64, tests: usize) -> f64 {
-    let per_test = veach_sampling::chi2::sidak(alpha, tests);
-    let tail = |z: f64| veach_sampling::chi2::gamma_q(0.5, 0.5 * z * z);
-    let (mut lo, mut hi) = (0.0f64, 40.0f64);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if tail(mid) > per_test {
-            lo = mid
-        } else {
-            hi = mid
-        }
-    }
-    0.5 * (lo + hi)
-}
-
-/// Rec. 709 luminance.
+/// The luminance of an estimate as the f64 the tests' statistics run on
+/// ([`veach_sampling::luminance`], the one definition, widened).
 pub fn lum(c: Vec3) -> f64 {
-    (0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z) as f64
+    veach_sampling::luminance(c) as f64
 }

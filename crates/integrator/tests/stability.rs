@@ -66,22 +66,25 @@
 //! (or, for the one-sample estimator, two-valued). Every skipped comparison is printed with
 //! its skewness and the expected number of BSDF hits N · P_hit.
 
-#[path = "../crates/integrator/tests/common/mod.rs"]
 mod common;
 
-use common::{TestScene, lum, z_threshold};
+use common::{TestScene, lum};
 use glam::{DVec3, Vec3};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::time::Instant;
-use veach::accel::{offset_ray_origin, spawn_ray_to};
-use veach::bsdf::{Bsdf, GgxMetalRough, Lambert, Ward};
-use veach::integrator::{
+use veach_accel::{offset_ray_origin, spawn_ray_to};
+use veach_bsdf::{Bsdf, GgxMetalRough, Lambert, Ward};
+use veach_integrator::{
     ArithmeticMean, BSDF, Balance, Cutoff, DirectEstimate, DirectLighting, DirectScene, Maximum,
     MisWeight, OneSampleMis, Power, ShadingContext,
 };
-use veach::lights::{ConstantEnvironment, LightPdf, PointLight, ShadingPoint, TriangleSampling};
-use veach::sampling::Pcg32;
+use veach_lights::{ConstantEnvironment, LightPdf, PointLight, ShadingPoint, TriangleSampling};
+use veach_sampling::Pcg32;
+use veach_sampling::stats::{
+    CLT_MAX_SKEWNESS as MAX_SKEW, Moments, Skewness, central_moments_from_cumulants,
+    cumulants_from_central_moments, z_one_sided, z_threshold, z_threshold_one_sided, z_two_sided,
+};
 
 /// Estimates per strategy per cell.
 const N: usize = 16_384;
@@ -380,96 +383,121 @@ impl Strat {
     }
 }
 
-// ---------------------------------------------------------------------------------------------
-// Statistics.
+// =============================================================================================
+// HAND COPY of the estimator's private sampling routines: the light and the BSDF technique of
+// `DirectLighting::estimate` (crates/integrator/src/estimator.rs), re-implemented here for the
+// rule's quadrature, which needs both techniques' densities of every direction it draws.
+// Everything this file knows about *how* the estimator samples is in this section and nowhere
+// else; it is to be replaced by the estimator's public technique functions (issue 10,
+// deliverable 2), after which it cannot drift from them.
+// =============================================================================================
 
-/// Running mean and central moments M2, M3, M4 (Pébay 2008 / Terriberry's online update), in f64.
-#[derive(Clone, Copy, Debug, Default)]
-struct Moments {
-    n: f64,
-    mean: f64,
-    m2: f64,
-    m3: f64,
-    m4: f64,
+/// `lum(f(wo, wi) cos θi)` at `sc`; 0 for `wi` below the geometric surface.
+fn f_cos(sc: &ShadingContext, wi: Vec3) -> f64 {
+    if wi.dot(sc.ng) <= 0.0 {
+        return 0.0;
+    }
+    let wo_l = sc.frame.to_local(sc.wo);
+    let wl = sc.frame.to_local(wi);
+    lum(sc.bsdf.eval(wo_l, wl)) * wl.z.max(0.0) as f64
 }
 
-impl Moments {
-    fn add(&mut self, x: f64) {
-        let n1 = self.n;
-        self.n += 1.0;
-        let n = self.n;
-        let delta = x - self.mean;
-        let dn = delta / n;
-        let dn2 = dn * dn;
-        let term1 = delta * dn * n1;
-        self.mean += dn;
-        self.m4 += term1 * dn2 * (n * n - 3.0 * n + 3.0) + 6.0 * dn2 * self.m2 - 4.0 * dn * self.m3;
-        self.m3 += term1 * dn * (n - 2.0) - 3.0 * dn * self.m2;
-        self.m2 += term1;
-    }
-
-    /// The unbiased sample variance of one estimate.
-    fn var(&self) -> f64 {
-        self.m2 / (self.n - 1.0)
-    }
-
-    /// Standard error of the mean.
-    fn se(&self) -> f64 {
-        (self.var() / self.n).sqrt()
-    }
-
-    /// Standard error of the sample variance: Var[s²] = (μ₄ − σ⁴ (n − 3)/(n − 1)) / n, with the
-    /// fourth central moment and σ² estimated from the same samples.
-    fn se_var(&self) -> f64 {
-        let m4 = self.m4 / self.n;
-        let s2 = self.var();
-        ((m4 - s2 * s2 * (self.n - 3.0) / (self.n - 1.0)) / self.n)
-            .max(0.0)
-            .sqrt()
-    }
-}
-
-/// A z statistic for the difference `d` with standard error `se`, after a rounding allowance
-/// `tol`: (|d| − tol)₊ / se, with 0/0 = 0 and x/0 = ∞.
-fn z_two_sided(d: f64, se: f64, tol: f64) -> f64 {
-    let excess = (d.abs() - tol).max(0.0);
-    if excess == 0.0 {
-        0.0
-    } else if se > 0.0 {
-        excess / se
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// The one-sided z for "`slack` ≥ 0": slack/se (∞ / −∞ for se = 0), after the allowance `tol`.
-fn z_one_sided(slack: f64, se: f64, tol: f64) -> f64 {
-    let s = if slack < 0.0 {
-        (slack + tol).min(0.0)
-    } else {
-        slack
+/// The light technique from `(u0, u)`: light selection × `sample_li`, the shadow ray of the
+/// estimator (`spawn_ray_to` for a point at a finite distance, an offset ray to infinity
+/// otherwise), and the BSDF's density of the sampled direction. `None` where it produces no
+/// direction (or a delta sample, which the rule does not use).
+fn light_technique(
+    scene: &TestScene,
+    sc: &ShadingContext,
+    u0: f32,
+    u: glam::Vec2,
+) -> Option<QSample> {
+    let sp = ShadingPoint { p: sc.p, n: sc.ng };
+    let wo_l = sc.frame.to_local(sc.wo);
+    let sampler = scene.light_sampler();
+    let (idx, pmf) = sampler.sample(u0)?;
+    let ls = scene.lights()[idx].sample_li(&sp, u)?;
+    let LightPdf::SolidAngle(p) = ls.pdf else {
+        return None;
     };
-    if se > 0.0 {
-        s / se
-    } else if s >= 0.0 {
-        f64::INFINITY
+    let visible = if ls.distance.is_finite() {
+        let ng_light = (ls.n != Vec3::ZERO).then_some(ls.n);
+        let (o, d, t_max) = spawn_ray_to(sc.p, sc.ng, ls.p, ng_light);
+        !scene.occluded(o, d, t_max)
     } else {
-        f64::NEG_INFINITY
-    }
+        !scene.occluded(offset_ray_origin(sc.p, sc.ng, ls.wi), ls.wi, f32::INFINITY)
+    };
+    let p_b = sc.bsdf.pdf(wo_l, sc.frame.to_local(ls.wi)).value() as f64;
+    let g = if visible {
+        lum(ls.li) * f_cos(sc, ls.wi)
+    } else {
+        0.0
+    };
+    Some(QSample {
+        p_l: (p.value() * pmf) as f64,
+        p_b,
+        g,
+    })
 }
 
-/// The one-sided threshold at family-wise `alpha` over `tests` tests (Šidák): the two-sided
-/// threshold of `common::z_threshold` at per-test level 2·(Šidák per-test level).
-fn z_threshold_one_sided(alpha: f64, tests: usize) -> f64 {
-    z_threshold(2.0 * veach::sampling::chi2::sidak(alpha, tests), 1)
+/// The BSDF technique from `(uc, u)`: `Bsdf::sample`, the emitter its ray finds (or the
+/// environment where it escapes), that emitter's `le`, and the light technique's density of the
+/// direction (`pdf_li` × the selection pmf). `None` where the BSDF produces no direction.
+fn bsdf_technique(
+    scene: &TestScene,
+    sc: &ShadingContext,
+    uc: f32,
+    u: glam::Vec2,
+) -> Option<QSample> {
+    let sp = ShadingPoint { p: sc.p, n: sc.ng };
+    let wo_l = sc.frame.to_local(sc.wo);
+    let lights = scene.lights();
+    let sampler = scene.light_sampler();
+    let bs = sc.bsdf.sample(wo_l, uc, u)?;
+    let wi = sc.frame.to_world(bs.wi);
+    let p_b = bs.pdf.value() as f64;
+    if wi.dot(sc.ng) <= 0.0 {
+        return Some(QSample {
+            p_l: 0.0,
+            p_b,
+            g: 0.0,
+        });
+    }
+    let (le, p_l) = match scene.intersect(offset_ray_origin(sc.p, sc.ng, wi), wi) {
+        Some(hit) => match hit.light {
+            Some(l) => (
+                lights[l as usize].le(hit.p, hit.ng, -wi),
+                lights[l as usize].pdf_li(&sp, wi, hit.p).value() * sampler.pmf(l as usize),
+            ),
+            None => (Vec3::ZERO, 0.0),
+        },
+        None => match scene.environment() {
+            Some(e) => (
+                lights[e as usize].le(sc.p + wi, Vec3::ZERO, -wi),
+                lights[e as usize].pdf_li(&sp, wi, sc.p + wi).value() * sampler.pmf(e as usize),
+            ),
+            None => (Vec3::ZERO, 0.0),
+        },
+    };
+    let g = if p_l > 0.0 {
+        lum(le) * f_cos(sc, wi)
+    } else {
+        0.0
+    };
+    Some(QSample {
+        p_l: p_l as f64,
+        p_b,
+        g,
+    })
 }
+
+// =============================================================================================
+// End of the hand copy.
+// =============================================================================================
 
 // ---------------------------------------------------------------------------------------------
-// The CLT rule.
-
-/// The largest skewness of an N-sample mean accepted as a CLT regime (of the estimates, for a
-/// test on means; of their squared deviations, for a test on variances).
-const MAX_SKEW: f64 = 0.1;
+// The CLT rule (the statistics, `Moments`, the z-tests and the skewness rule `Skewness` with its
+// bound `MAX_SKEW`, are `veach_sampling::stats`).
 
 /// One direction of the rule's quadrature: both techniques' solid-angle densities as the
 /// estimator sees them (light selection included; 0 where a technique cannot produce the
@@ -491,80 +519,10 @@ struct Quadrature {
     half_hits: [usize; 2],
 }
 
-/// Draws the rule's quadrature at `sc` (not used for delta lights): light technique = light
-/// selection × `sample_li` with the estimator's shadow ray, BSDF technique = `Bsdf::sample`
-/// and the emitter the ray finds (or the environment), exactly as the estimator does.
+/// Draws the rule's quadrature at `sc` (not used for delta lights): each draw picks the light
+/// or the BSDF technique with probability ½ and runs it as the estimator does
+/// ([`light_technique`], [`bsdf_technique`]).
 fn quadrature(scene: &TestScene, sc: &ShadingContext, draws: usize, seed: u64) -> Quadrature {
-    let sp = ShadingPoint { p: sc.p, n: sc.ng };
-    let wo_l = sc.frame.to_local(sc.wo);
-    let lights = scene.lights();
-    let sampler = scene.light_sampler();
-    let f_cos = |wi: Vec3| -> f64 {
-        if wi.dot(sc.ng) <= 0.0 {
-            return 0.0;
-        }
-        let wl = sc.frame.to_local(wi);
-        lum(sc.bsdf.eval(wo_l, wl)) * wl.z.max(0.0) as f64
-    };
-    let light_branch = |u0: f32, u: glam::Vec2| -> Option<QSample> {
-        let (idx, pmf) = sampler.sample(u0)?;
-        let ls = lights[idx].sample_li(&sp, u)?;
-        let LightPdf::SolidAngle(p) = ls.pdf else {
-            return None;
-        };
-        let visible = if ls.distance.is_finite() {
-            let ng_light = (ls.n != Vec3::ZERO).then_some(ls.n);
-            let (o, d, t_max) = spawn_ray_to(sc.p, sc.ng, ls.p, ng_light);
-            !scene.occluded(o, d, t_max)
-        } else {
-            !scene.occluded(offset_ray_origin(sc.p, sc.ng, ls.wi), ls.wi, f32::INFINITY)
-        };
-        let p_b = sc.bsdf.pdf(wo_l, sc.frame.to_local(ls.wi)).value() as f64;
-        let g = if visible {
-            lum(ls.li) * f_cos(ls.wi)
-        } else {
-            0.0
-        };
-        Some(QSample {
-            p_l: (p.value() * pmf) as f64,
-            p_b,
-            g,
-        })
-    };
-    let bsdf_branch = |uc: f32, u: glam::Vec2| -> Option<QSample> {
-        let bs = sc.bsdf.sample(wo_l, uc, u)?;
-        let wi = sc.frame.to_world(bs.wi);
-        let p_b = bs.pdf.value() as f64;
-        if wi.dot(sc.ng) <= 0.0 {
-            return Some(QSample {
-                p_l: 0.0,
-                p_b,
-                g: 0.0,
-            });
-        }
-        let (le, p_l) = match scene.intersect(offset_ray_origin(sc.p, sc.ng, wi), wi) {
-            Some(hit) => match hit.light {
-                Some(l) => (
-                    lights[l as usize].le(hit.p, hit.ng, -wi),
-                    lights[l as usize].pdf_li(&sp, wi, hit.p).value() * sampler.pmf(l as usize),
-                ),
-                None => (Vec3::ZERO, 0.0),
-            },
-            None => match scene.environment() {
-                Some(e) => (
-                    lights[e as usize].le(sc.p + wi, Vec3::ZERO, -wi),
-                    lights[e as usize].pdf_li(&sp, wi, sc.p + wi).value() * sampler.pmf(e as usize),
-                ),
-                None => (Vec3::ZERO, 0.0),
-            },
-        };
-        let g = if p_l > 0.0 { lum(le) * f_cos(wi) } else { 0.0 };
-        Some(QSample {
-            p_l: p_l as f64,
-            p_b,
-            g,
-        })
-    };
     let mut rng = Pcg32::for_sample(seed, 0xF0_2E16, 0);
     let mut samples = Vec::with_capacity(draws);
     let (mut half_draws, mut half_hits) = ([0usize; 2], [0usize; 2]);
@@ -573,9 +531,9 @@ fn quadrature(scene: &TestScene, sc: &ShadingContext, draws: usize, seed: u64) -
         let u0 = rng.next_f32();
         let u = rng.next_2d();
         let s = if t == 0 {
-            light_branch(u0, u)
+            light_technique(scene, sc, u0, u)
         } else {
-            bsdf_branch(u0, u)
+            bsdf_technique(scene, sc, u0, u)
         };
         half_draws[t] += 1;
         half_hits[t] += s.is_some() as usize;
@@ -684,77 +642,25 @@ impl Quadrature {
             for (k, m) in mu.iter_mut().enumerate().skip(2) {
                 *m += failure * (-mean).powi(k as i32);
             }
-            let k = [
-                0.0,
-                mean,
-                mu[2],
-                mu[3],
-                mu[4] - 3.0 * mu[2] * mu[2],
-                mu[5] - 10.0 * mu[3] * mu[2],
-                mu[6] - 15.0 * mu[4] * mu[2] - 10.0 * mu[3] * mu[3] + 30.0 * mu[2].powi(3),
-            ];
+            let k = cumulants_from_central_moments(mean, &mu);
             kappa[1] += k[1];
             for j in 2..7 {
                 kappa[j] += n_t.powi(1 - j as i32) * k[j];
             }
         }
-        let [_, k1, k2, k3, k4, k5, k6] = kappa;
-        (
-            k1,
-            [
-                0.0,
-                0.0,
-                k2,
-                k3,
-                k4 + 3.0 * k2 * k2,
-                k5 + 10.0 * k3 * k2,
-                k6 + 15.0 * k4 * k2 + 10.0 * k3 * k3 + 15.0 * k2.powi(3),
-            ],
-        )
+        (kappa[1], central_moments_from_cumulants(&kappa))
     }
 
-    fn regime(&self, s: Strat) -> Regime {
+    /// The skewness of one estimate of strategy `s` and of its squared deviation, for the
+    /// rule: an N-sample mean has skewness `of_estimate/√N`, an N-sample variance about
+    /// `of_squared_deviation/√N`.
+    fn regime(&self, s: Strat) -> Skewness {
         let (mean, mu) = self.moments(s);
         // Below the f32 evaluation noise the estimator is deterministic.
         if !(mu[2] > (F32_ROUNDING * mean).powi(2)) {
-            return Regime {
-                skew: 0.0,
-                skew_sq: 0.0,
-            };
+            return Skewness::default();
         }
-        let var_sq = mu[4] - mu[2] * mu[2];
-        let skew_sq = if var_sq > 1e-12 * mu[2] * mu[2] {
-            (mu[6] - 3.0 * mu[4] * mu[2] + 2.0 * mu[2].powi(3)) / var_sq.powf(1.5)
-        } else {
-            0.0
-        };
-        Regime {
-            skew: mu[3] / mu[2].powf(1.5),
-            skew_sq,
-        }
-    }
-}
-
-/// The skewness of one estimate F and of its squared deviation (F − μ)², from the quadrature:
-/// an N-sample mean has skewness `skew/√N`, an N-sample variance about `skew_sq/√N`.
-#[derive(Clone, Copy, Debug)]
-struct Regime {
-    skew: f64,
-    skew_sq: f64,
-}
-
-impl Regime {
-    fn mean_skew(&self, n: usize) -> f64 {
-        self.skew.abs() / (n as f64).sqrt()
-    }
-
-    fn var_skew(&self, n: usize) -> f64 {
-        self.skew_sq.abs() / (n as f64).sqrt()
-    }
-
-    /// The N from which a sample variance is in the CLT regime.
-    fn samples_for_variance(&self) -> f64 {
-        (self.skew_sq / MAX_SKEW).powi(2)
+        Skewness::from_central_moments(&mu)
     }
 }
 
@@ -769,7 +675,7 @@ struct Cell {
     exact: Option<f64>,
     stats: [Moments; 10],
     /// The rule's skewnesses per strategy (`None` for delta lights and the light behind).
-    regimes: Option<[Regime; 10]>,
+    regimes: Option<[Skewness; 10]>,
     /// N · P(a BSDF sample reaches the light): the expected BSDF hits.
     bsdf_hits: f64,
     /// Validity violations: (strategy, count, first example).
@@ -785,7 +691,7 @@ impl Cell {
         let Some(r) = &self.regimes else {
             return Ok(());
         };
-        let g = r[s.index()].mean_skew(N);
+        let g = r[s.index()].of_mean(N);
         if g <= MAX_SKEW {
             Ok(())
         } else {
@@ -804,7 +710,7 @@ impl Cell {
         let Some(r) = &self.regimes else {
             return Ok(());
         };
-        let g = r[s.index()].var_skew(N);
+        let g = r[s.index()].of_variance(N);
         if g <= MAX_SKEW {
             Ok(())
         } else {
@@ -972,9 +878,9 @@ fn mean_tests(cells: &[Cell]) -> (Vec<MeanTest>, Vec<String>, Vec<Option<Strat>>
         for &s in &eligible {
             let st = &c.stats[s.index()];
             if s != best {
-                let d = st.mean - r.mean;
+                let d = st.mean() - r.mean();
                 let se = (st.se().powi(2) + r.se().powi(2)).sqrt();
-                let tol = F32_ROUNDING * st.mean.abs().max(r.mean.abs());
+                let tol = F32_ROUNDING * st.mean().abs().max(r.mean().abs());
                 tests.push(MeanTest {
                     cell: ci,
                     what: format!("{} vs {} (best)", s.label(), best.label()),
@@ -985,7 +891,7 @@ fn mean_tests(cells: &[Cell]) -> (Vec<MeanTest>, Vec<String>, Vec<Option<Strat>>
                 tests.push(MeanTest {
                     cell: ci,
                     what: format!("{} vs closed form {exact:.6}", s.label()),
-                    z: z_two_sided(st.mean - exact, st.se(), F32_ROUNDING * exact),
+                    z: z_two_sided(st.mean() - exact, st.se(), F32_ROUNDING * exact),
                 });
             }
         }
@@ -1053,7 +959,7 @@ fn bound_tests(cells: &[Cell], refs: &[Option<Strat>]) -> (Vec<VarTest>, Vec<Str
                     .filter(|s| c.mean_regime(**s).is_ok())
                     .min_by(|a, b| c.stats[a.index()].se().total_cmp(&c.stats[b.index()].se()))
                     .unwrap_or_else(|| refs[ci].as_ref().unwrap());
-                (c.stats[s.index()].mean, c.stats[s.index()].se())
+                (c.stats[s.index()].mean(), c.stats[s.index()].se())
             }
         };
         let bal = &c.stats[Strat::Balance.index()];
@@ -1178,8 +1084,8 @@ fn failure_regime_matrix() {
     .unwrap();
     for (ci, c) in cells.iter().enumerate() {
         let (mu, se) = match refs[ci] {
-            Some(r) => (c.stats[r.index()].mean, c.stats[r.index()].se()),
-            None => (c.stats[Strat::Balance.index()].mean, 0.0),
+            Some(r) => (c.stats[r.index()].mean(), c.stats[r.index()].se()),
+            None => (c.stats[Strat::Balance.index()].mean(), 0.0),
         };
         let zmax = tests
             .iter()
@@ -1189,7 +1095,7 @@ fn failure_regime_matrix() {
         let nskip = skipped.iter().filter(|s| s.starts_with(&c.label)).count();
         let skew = |s: Strat| {
             c.regimes
-                .map_or("-".into(), |r| format!("{:.3}", r[s.index()].mean_skew(N)))
+                .map_or("-".into(), |r| format!("{:.3}", r[s.index()].of_mean(N)))
         };
         let mu2 = if mu > 0.0 { mu * mu } else { f64::NAN };
         let v = |s: Strat| c.stats[s.index()].var() / mu2;
@@ -1453,7 +1359,7 @@ fn arithmetic_mean_inherits_the_worse_variance() {
             })
             .collect();
         let [l, b, mean, bal] = [&stats[0], &stats[1], &stats[2], &stats[3]];
-        let mu = bal.mean;
+        let mu = bal.mean();
         let mu2 = mu * mu;
         let (worse, better) = if *bad == "light" { (l, b) } else { (b, l) };
         ran[(*bad == "bsdf") as usize] += 1;
