@@ -19,7 +19,7 @@ use veach_sampling::chi2::{Chi2Outcome, SphericalGrid, chi2_test};
 use veach_sampling::stats::sidak;
 
 /// Number of positive χ² cases in this file (for the Šidák correction).
-const CASES: usize = 21;
+const CASES: usize = 22;
 const SAMPLES: usize = 1_000_000;
 
 fn significance() -> f64 {
