@@ -274,14 +274,11 @@ impl<'o> Builder<'o> {
     }
 
     /// Builds the scene: creates the lights of emissive triangles and spheres and those that
-    /// need the scene's extent, frames a camera if there is none, and checks that something
-    /// lights the scene.
+    /// need the scene's extent, adds the sky of [`LoadOptions::sky`], frames a camera if there
+    /// is none, and warns if nothing lights the scene.
     pub(crate) fn finish(mut self, path: &str, start: Instant) -> Result<Scene, SceneError> {
         let bounds = self.bounds();
-        let scene_radius = bounds
-            .map(|(lo, hi)| 0.5 * (hi - lo).length())
-            .filter(|r| *r > 0.0 && r.is_finite())
-            .unwrap_or(1.0);
+        let scene_radius = crate::scene_radius(bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO)));
         // A light whose power overflows f32 (finite intensity or radiance, but huge, or over a
         // huge area) would never be chosen by power-proportional light sampling: it is dropped
         // with a warning instead of being kept as a light that silently does nothing.
@@ -343,14 +340,6 @@ impl<'o> Builder<'o> {
                 format!("dropped {overflowing} light(s) whose power overflows f32"),
             );
         }
-        if lights.is_empty() && self.options.sky.is_none() {
-            return Err(SceneError::NoLight {
-                path: path.to_owned(),
-            });
-        }
-        if let Some(sky) = self.options.sky {
-            lights.push(ConstantEnvironment::new(sky, scene_radius).into());
-        }
         let bounds = bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO));
         if self.cameras.is_empty() {
             self.cameras
@@ -363,7 +352,7 @@ impl<'o> Builder<'o> {
                 format!("dropped {n} degenerate or non-finite primitive(s)"),
             );
         }
-        Ok(Scene {
+        let mut scene = Scene {
             triangles: self.triangles,
             triangle_info: self.info,
             spheres: self.spheres,
@@ -378,7 +367,16 @@ impl<'o> Builder<'o> {
                 load_time: start.elapsed(),
                 warnings: self.warnings,
             },
-        })
+        };
+        if let Some(sky) = self.options.sky {
+            scene.add_sky(sky);
+        }
+        if !scene.has_lights() {
+            scene.stats.warnings.push(format!(
+                "{path}: the scene has no light source (nothing in it emits light)"
+            ));
+        }
+        Ok(scene)
     }
 }
 

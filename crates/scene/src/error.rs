@@ -51,12 +51,6 @@ pub enum SceneError {
         /// The file.
         path: String,
     },
-    /// The scene has no light source and no sky was requested.
-    #[error("{path}: scene has no light; pass a sky (--sky) to light it")]
-    NoLight {
-        /// The file.
-        path: String,
-    },
 }
 
 impl SceneError {
@@ -76,8 +70,7 @@ impl SceneError {
             | SceneError::Invalid { path, .. }
             | SceneError::Toml { path, .. }
             | SceneError::UnsupportedExtension { path, .. }
-            | SceneError::UnknownFormat { path }
-            | SceneError::NoLight { path } => path,
+            | SceneError::UnknownFormat { path } => path,
         }
     }
 }

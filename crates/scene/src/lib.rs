@@ -12,8 +12,8 @@
 //! * **Wavefront OBJ + MTL** (`.obj`; [`load_obj_str`]), parsed by `tobj` (faces) and by this
 //!   crate (MTL). See [the OBJ notes](#wavefront-obj--mtl).
 //! * **veach's own TOML format** (`.toml`; [`load_toml_str`]): a camera, named materials,
-//!   shapes (meshes from files, quads, spheres) and lights. Its reference is in the
-//!   [`toml_format`] module.
+//!   shapes (meshes from files, quads, spheres) and lights. Its reference is
+//!   `docs/scene-format.md`, generated from the schema in [`toml_format`].
 //!
 //! ## Conventions
 //! * Right-handed world space, +Y up (glTF 2.0 §3.4 "Coordinate system and units"); metres.
@@ -90,8 +90,12 @@
 //! No input makes a loader panic or allocate more than the data it was given justifies: every
 //! index and size that comes from a file is checked before use, and errors name the file
 //! ([`SceneError`]). Degenerate or non-finite triangles are dropped and counted
-//! ([`LoadStats::degenerate_triangles`]). A scene without any light is an error
-//! ([`SceneError::NoLight`]) unless [`LoadOptions::sky`] is set.
+//! ([`LoadStats::degenerate_triangles`]).
+//!
+//! ## Scenes without lights
+//! A scene in which nothing emits (most glTF models) loads like any other, with a warning in
+//! [`LoadStats::warnings`]; [`Scene::has_lights`] tells. What to light it with is the caller's
+//! choice: [`LoadOptions::sky`] adds a sky at load time, [`Scene::add_sky`] afterwards.
 
 mod builder;
 mod camera;
@@ -175,8 +179,8 @@ pub struct LoadStats {
 /// How to load.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadOptions {
-    /// If set, adds a [`Light::Environment`] of this constant radiance (and a scene without
-    /// any other light is then not an error).
+    /// If set, adds a [`Light::Environment`] of this constant radiance, as [`Scene::add_sky`]
+    /// does, to every scene (lit or not).
     pub sky: Option<Vec3>,
     /// How emissive triangles are sampled.
     pub triangle_sampling: TriangleSampling,
@@ -231,6 +235,25 @@ impl Scene {
             Some(m) => m.bsdf_at(&self.textures, info.uvs_at(b)),
             None => Material::default_grey().bsdf_at(&[], [Vec2::ZERO; 2]),
         }
+    }
+
+    /// Whether anything lights the scene: a light of positive, finite power (the lights a
+    /// power-proportional light sampler can choose). A scene without one loads with a warning
+    /// and renders black until a light is added, e.g. by [`Scene::add_sky`].
+    pub fn has_lights(&self) -> bool {
+        self.lights.iter().any(|l| {
+            let p = l.power();
+            p > 0.0 && p.is_finite()
+        })
+    }
+
+    /// Adds a constant environment ([`Light::Environment`]) of radiance `radiance`, sized to the
+    /// scene's bounds: the same light that [`LoadOptions::sky`] adds at load time. (It does not
+    /// remove the load's warning that the file has no light.)
+    pub fn add_sky(&mut self, radiance: Vec3) {
+        let r = scene_radius(self.bounds);
+        self.lights
+            .push(veach_lights::ConstantEnvironment::new(radiance, r).into());
     }
 
     /// Number of triangles that are lights.
@@ -396,6 +419,15 @@ pub fn load_toml_str(
     let mut b = builder::Builder::new(options);
     toml_format::import(&mut b, src, base_dir, name)?;
     b.finish(name, start)
+}
+
+/// The radius of the bounding sphere of `bounds` (`(min, max)`), 1 where that is not positive
+/// and finite (a scene without geometry): what lights at infinity are sized to.
+pub(crate) fn scene_radius(bounds: (Vec3, Vec3)) -> f32 {
+    let (lo, hi) = bounds;
+    Some(0.5 * (hi - lo).length())
+        .filter(|r| *r > 0.0 && r.is_finite())
+        .unwrap_or(1.0)
 }
 
 /// How a scene file that is included by another (a TOML `mesh` shape) is overridden.

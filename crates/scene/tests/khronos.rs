@@ -130,13 +130,23 @@ fn every_supported_model_loads_as_its_json_says() {
         if ms > slowest.0 {
             slowest = (ms, rel);
         }
-        // Without a sky, files without a light are refused.
+        // Without the sky, a file is lit exactly when it says so ...
+        let mut unlit = scene.clone();
+        unlit.lights.retain(|l| !matches!(l, Light::Environment(_)));
+        assert_eq!(unlit.has_lights(), lit, "{rel}");
+        assert!(scene.has_lights(), "{rel}: the sky lights it");
+        // ... and one without a light loads without a sky too, with a warning.
         if !lit {
-            let err = veach_scene::load(&path, &LoadOptions::default()).unwrap_err();
-            assert!(matches!(err, SceneError::NoLight { .. }), "{rel}: {err}");
+            let dark = load(&path, &LoadOptions::default());
+            assert!(!dark.has_lights() && dark.lights.is_empty(), "{rel}");
             assert!(
-                err.to_string()
-                    .contains("scene has no light; pass a sky (--sky) to light it")
+                dark.stats
+                    .warnings
+                    .iter()
+                    .any(|w| w
+                        .ends_with(": the scene has no light source (nothing in it emits light)")),
+                "{rel}: {:?}",
+                dark.stats.warnings
             );
         }
     }

@@ -139,11 +139,15 @@ fn mtl_mapping_polygons_and_negative_indices() {
         == MaterialModel::Lambert {
             albedo: Vec3::splat(0.5)
         }));
-    let err = load_obj_str(obj, Some(&dir), "inline.obj", &LoadOptions::default()).unwrap_err();
+    // Nothing emits: without a sky it loads unlit, with a warning naming the file.
+    let s = load_obj_str(obj, Some(&dir), "inline.obj", &LoadOptions::default()).unwrap();
+    assert!(!s.has_lights() && s.lights.is_empty());
     assert!(
-        err.to_string()
-            .starts_with("inline.obj: scene has no light"),
-        "{err}"
+        s.stats.warnings.contains(
+            &"inline.obj: the scene has no light source (nothing in it emits light)".to_owned()
+        ),
+        "{:?}",
+        s.stats.warnings
     );
     std::fs::remove_dir_all(&dir).ok();
 }

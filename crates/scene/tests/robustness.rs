@@ -7,7 +7,7 @@ mod common;
 use std::path::Path;
 
 use common::*;
-use veach_scene::{LoadOptions, SceneError, load_gltf_slice, load_obj_str};
+use veach_scene::{LoadOptions, load_gltf_slice, load_obj_str};
 
 #[test]
 fn degenerate_and_nan_triangles_are_dropped_and_counted() {
@@ -27,25 +27,66 @@ fn degenerate_and_nan_triangles_are_dropped_and_counted() {
 }
 
 #[test]
-fn no_light_is_an_error_unless_sky() {
+fn no_light_is_a_warning_and_a_sky_lights_it() {
     let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
-    let err = load_obj_str(obj, None, "dark.obj", &LoadOptions::default()).unwrap_err();
-    assert!(matches!(err, SceneError::NoLight { .. }));
-    assert_eq!(
-        err.to_string(),
-        "dark.obj: scene has no light; pass a sky (--sky) to light it"
-    );
-    let s = load_obj_str(obj, None, "dark.obj", &with_sky()).unwrap();
-    assert_eq!(s.lights.len(), 1);
-    // An emitter of zero power is not a light either.
+    let warning = "dark.obj: the scene has no light source (nothing in it emits light)";
+    let s = load_obj_str(obj, None, "dark.obj", &LoadOptions::default()).unwrap();
+    assert!(!s.has_lights());
+    assert!(s.lights.is_empty());
+    assert_eq!(s.triangles.len(), 1);
     assert!(
-        veach_scene::load_toml_str(
-            "[[lights]]\ntype = \"point\"\nposition = [0,0,0]\nintensity = [0,0,0]\n",
-            None,
-            "z.toml",
-            &LoadOptions::default()
-        )
-        .is_err()
+        s.stats.warnings.iter().any(|w| w == warning),
+        "{:?}",
+        s.stats.warnings
+    );
+    // The library names no command-line flag: what to light it with is the caller's choice.
+    assert!(s.stats.warnings.iter().all(|w| !w.contains("--")));
+
+    // A sky at load time lights it, without the warning ...
+    let lit = load_obj_str(obj, None, "dark.obj", &with_sky()).unwrap();
+    assert!(lit.has_lights());
+    assert_eq!(lit.lights.len(), 1);
+    assert!(lit.stats.warnings.iter().all(|w| w != warning));
+    // ... and a sky added afterwards is the same light.
+    let mut later = s.clone();
+    later.add_sky(with_sky().sky.unwrap());
+    assert!(later.has_lights());
+    assert_eq!(format!("{:?}", later.lights), format!("{:?}", lit.lights));
+
+    // An emitter of zero power is not a light either.
+    let z = veach_scene::load_toml_str(
+        "[[lights]]\ntype = \"point\"\nposition = [0,0,0]\nintensity = [0,0,0]\n",
+        None,
+        "z.toml",
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    assert!(!z.has_lights());
+    assert!(
+        z.stats
+            .warnings
+            .iter()
+            .any(|w| w == "z.toml: the scene has no light source (nothing in it emits light)"),
+        "{:?}",
+        z.stats.warnings
+    );
+    // Nor is one whose power underflows to zero (a light in the list, but none that a
+    // power-proportional sampler can pick): luminance(1e-45, 0, 0) rounds to 0 in f32.
+    let tiny = veach_scene::load_toml_str(
+        "[[lights]]\ntype = \"point\"\nposition = [0,0,0]\nintensity = [1e-45,0,0]\n",
+        None,
+        "tiny.toml",
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    assert!(!tiny.lights.is_empty() && !tiny.has_lights());
+    assert!(
+        tiny.stats
+            .warnings
+            .iter()
+            .any(|w| w.contains("no light source")),
+        "{:?}",
+        tiny.stats.warnings
     );
 }
 

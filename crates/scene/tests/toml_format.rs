@@ -38,9 +38,10 @@ fn unknown_keys_name_their_line() {
     let err = load_toml_str(&src, None, "t.toml", &with_sky())
         .unwrap_err()
         .to_string();
-    assert!(
-        err.starts_with("t.toml:10:1: unknown field `radiuss`"),
-        "{err}"
+    assert_eq!(
+        err,
+        "t.toml:10:1: unknown key `radiuss` in [[shapes]] of type `sphere`; expected one of \
+         `center`, `radius`, `material`, `emission`, `power` or `color`"
     );
 
     // A key of another type is refused too, at its line.
@@ -49,7 +50,11 @@ fn unknown_keys_name_their_line() {
     );
     let (line, msg) = toml_err(&src);
     assert_eq!(line, 9, "{msg}");
-    assert!(msg.contains("`radius` is not a key of a quad"), "{msg}");
+    assert!(
+        msg.contains("unknown key `radius` in [[shapes]] of type `quad`")
+            && msg.contains("(`radius` is a key of type `sphere`)"),
+        "{msg}"
+    );
 
     let (line, msg) = toml_err("[camera]\neye = [0, 0, 1]\ntarget = [0, 0, 0]\nfov = 30\n");
     assert_eq!(line, 4, "{msg}");
@@ -57,7 +62,7 @@ fn unknown_keys_name_their_line() {
     assert_eq!(line, 1, "{msg}");
     let (line, msg) = toml_err("[[lights]]\ntype = \"lamp\"\n");
     assert_eq!(line, 2, "{msg}");
-    assert!(msg.contains("unknown lights type `lamp`"), "{msg}");
+    assert!(msg.contains("unknown type `lamp` in [[lights]]"), "{msg}");
     let (line, msg) =
         toml_err("[[lights]]\ntype = \"point\"\nposition = [0, 0]\nintensity = [1, 1, 1]\n");
     assert_eq!(line, 3, "{msg}");
