@@ -58,9 +58,11 @@
 //! shading point, cos θ_y taken in absolute value; d: the distance to y.)
 //! | [`PointLight`], [`SpotLight`], [`DirectionalLight`] | deterministic | delta |
 //! | [`ConstantEnvironment`] | uniform sphere | `1/(4π)` |
+//! | [`EnvironmentMap`] | piecewise-constant over lat-long texels ∝ luminance × solid angle | `p(u, v) / (2π² sin θ)` |
 
 mod directional;
 mod environment;
+mod environment_map;
 mod point;
 mod sampler;
 mod sphere;
@@ -69,6 +71,7 @@ mod triangle;
 
 pub use directional::DirectionalLight;
 pub use environment::ConstantEnvironment;
+pub use environment_map::{EnvironmentMap, EnvironmentMapError};
 pub use point::PointLight;
 pub use sampler::LightSampler;
 pub use sphere::{SPHERE_INSIDE_TOLERANCE, SphereLight};
@@ -171,6 +174,8 @@ pub enum Light {
     Directional(DirectionalLight),
     /// A constant environment at infinity.
     Environment(ConstantEnvironment),
+    /// An image-based (equirectangular) environment at infinity.
+    EnvironmentMap(EnvironmentMap),
 }
 
 macro_rules! dispatch {
@@ -182,6 +187,7 @@ macro_rules! dispatch {
             Light::Spot($l) => $e,
             Light::Directional($l) => $e,
             Light::Environment($l) => $e,
+            Light::EnvironmentMap($l) => $e,
         }
     };
 }
@@ -234,7 +240,18 @@ impl Light {
     /// distance: an integrator adds the environment's [`Light::le`] to rays that escape.
     #[inline]
     pub fn is_infinite(&self) -> bool {
-        matches!(self, Light::Directional(_) | Light::Environment(_))
+        matches!(
+            self,
+            Light::Directional(_) | Light::Environment(_) | Light::EnvironmentMap(_)
+        )
+    }
+
+    /// True for the lights that rays escaping the scene see ([`Light::Environment`],
+    /// [`Light::EnvironmentMap`]): an integrator adds their [`Light::le`] to escaping rays and
+    /// weighs it against their [`Light::pdf_li`].
+    #[inline]
+    pub fn is_environment(&self) -> bool {
+        matches!(self, Light::Environment(_) | Light::EnvironmentMap(_))
     }
 }
 
@@ -255,6 +272,7 @@ from_light!(PointLight, Point);
 from_light!(SpotLight, Spot);
 from_light!(DirectionalLight, Directional);
 from_light!(ConstantEnvironment, Environment);
+from_light!(EnvironmentMap, EnvironmentMap);
 
 /// A colour with every non-finite or negative component replaced by 0.
 #[inline]
