@@ -85,6 +85,8 @@ pub(crate) struct Builder<'o> {
     pub directional: Vec<(Vec3, Vec3)>,
     /// Constant environments (radiance): they need the scene radius.
     pub environments: Vec<Vec3>,
+    /// The scene file's environment map (TOML `[environment]`): it needs the scene radius.
+    pub environment_map: Option<crate::EnvironmentOptions>,
     pub cameras: Vec<Camera>,
     pub degenerate: usize,
     /// Triangles the loaders have processed, kept or dropped ([`Builder::count_work`]).
@@ -109,6 +111,7 @@ impl<'o> Builder<'o> {
             lights: Vec::new(),
             directional: Vec::new(),
             environments: Vec::new(),
+            environment_map: None,
             cameras: Vec::new(),
             degenerate: 0,
             processed: 0,
@@ -288,6 +291,25 @@ impl<'o> Builder<'o> {
         let finite = |l: &Light| l.power().is_finite();
         let mut overflowing = 0usize;
         let mut lights = Vec::new();
+        let mut warnings = Vec::new();
+        let environment_map = crate::env_map::choose(
+            self.options,
+            self.environment_map.take(),
+            &mut self.environments,
+            path,
+            &mut |w| warnings.push(w),
+        )?;
+        for w in warnings {
+            self.warn(path, w);
+        }
+        if let Some(env) = environment_map {
+            let l = Light::from(crate::load_environment_map(&env, scene_radius)?);
+            if finite(&l) {
+                lights.push(l);
+            } else {
+                overflowing += 1;
+            }
+        }
         let declared = std::mem::take(&mut self.lights)
             .into_iter()
             .chain(

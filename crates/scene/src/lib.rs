@@ -95,6 +95,7 @@
 
 mod builder;
 mod camera;
+mod env_map;
 mod error;
 mod gltf_loader;
 mod material;
@@ -110,6 +111,9 @@ pub use veach_bsdf::Bsdf;
 pub use veach_lights::{Light, TriangleSampling};
 
 pub use camera::Camera;
+pub use env_map::{
+    EnvironmentImage, EnvironmentOptions, load_environment_map, read_environment_image,
+};
 pub use error::SceneError;
 pub use material::{Material, MaterialModel, TextureBinding};
 pub use texture::{Filter, Texture, WrapMode};
@@ -182,15 +186,20 @@ pub struct LoadOptions {
     pub triangle_sampling: TriangleSampling,
     /// The aspect ratio (width / height) used to frame a camera for files without one.
     pub default_aspect: f32,
+    /// If set, adds a [`Light::EnvironmentMap`] read from this file (`.hdr` or `.exr`); it
+    /// replaces the file's own environment and constant skies (with a warning), and together
+    /// with [`LoadOptions::sky`] it is an error (one environment at most).
+    pub environment: Option<EnvironmentOptions>,
 }
 
 impl Default for LoadOptions {
-    /// No sky, spherical-triangle (solid angle) sampling, aspect 1.
+    /// No sky, spherical-triangle (solid angle) sampling, aspect 1, no environment map.
     fn default() -> Self {
         LoadOptions {
             sky: None,
             triangle_sampling: TriangleSampling::SolidAngle,
             default_aspect: 1.0,
+            environment: None,
         }
     }
 }
@@ -252,14 +261,14 @@ impl Scene {
                 Light::Point(_) => 2,
                 Light::Spot(_) => 3,
                 Light::Directional(_) => 4,
-                Light::Environment(_) => 5,
+                Light::Environment(_) | Light::EnvironmentMap(_) => 5,
             };
             counts[k] += 1;
         }
         let power: f32 = self
             .lights
             .iter()
-            .filter(|l| !matches!(l, Light::Environment(_)))
+            .filter(|l| !l.is_environment())
             .map(Light::power)
             .sum();
         let (lo, hi) = self.bounds;

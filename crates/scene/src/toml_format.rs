@@ -70,6 +70,11 @@
 //! #                       (default black). The sphere is visible geometry.
 //! # type = "quad":        like the quad shape; radiance or power (+ color), two_sided;
 //! #                       optional material (default black). Visible geometry.
+//!
+//! [environment]                 # optional: an equirectangular (2:1) .hdr or .exr lighting
+//! file = "sky.hdr"              #   the scene from infinity (image centre along +X, top row
+//! rotation_deg = 90             #   up; see veach_lights::EnvironmentMap); rotation about +Y
+//! intensity = 1.0               #   (default 0) and a scale (default 1). Not with a sky.
 //! ```
 //!
 //! Validation errors (each naming the line of the offending value): an unknown key, a missing
@@ -203,6 +208,7 @@ struct FileDef {
     shapes: Vec<Spanned<ItemDef>>,
     #[serde(default)]
     lights: Vec<Spanned<ItemDef>>,
+    environment: Option<crate::env_map::EnvironmentDef>,
 }
 
 /// The keys each `type` accepts (besides `type`).
@@ -494,6 +500,10 @@ pub(crate) fn import(
     }
     for item in &file.lights {
         light(&ctx, b, item)?;
+    }
+    if let Some(env) = &file.environment {
+        let at = |span, message| ctx.at(span, message);
+        b.environment_map = Some(crate::env_map::from_toml(env, base_dir, &at)?);
     }
     if let Some(cam) = &file.camera {
         let def = cam.get_ref();
