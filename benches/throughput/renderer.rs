@@ -16,6 +16,9 @@ pub(crate) fn bench_render(c: &mut Criterion, rep: &mut Report) {
     };
     let settings = RenderSettings {
         sampler: veach::sampling::SamplerKind::Independent,
+        // what `veach render` accumulates by default: the image only
+        layers: veach::integrator::FilmLayers::IMAGE,
+        part: veach::integrator::Part::WHOLE,
         width: WIDTH,
         height: HEIGHT,
         spp: RENDER_SPP,

@@ -3,8 +3,8 @@
 
 use glam::Vec3;
 use std::path::Path;
-use veach::accel::{Hit, Ray, offset_ray_origin, triangle_normal};
 use veach::TracedScene;
+use veach::accel::{Hit, Ray, offset_ray_origin, triangle_normal};
 use veach::integrator::PinholeCamera;
 use veach::sampling::Frame;
 use veach::scene::{LoadOptions, Scene, load};

@@ -82,10 +82,10 @@ mod weight;
 
 pub use camera::PinholeCamera;
 pub use estimator::{DirectEstimate, DirectLighting, OneSampleMis};
-pub use film::{Film, PixelStats};
+pub use film::{Film, FilmError, FilmLayers, FilmSample, Layer, PixelCounts, PixelStats, fixed};
 pub use path::{PathTracer, RussianRoulette};
 pub use render::{
-    DirectEstimator, Progress, RenderSettings, SampleReplay, Strategy, WithEstimator, render,
+    DirectEstimator, Part, Progress, RenderSettings, SampleReplay, Strategy, WithEstimator, render,
     render_strategy, render_with, replay_sample, replay_strategy,
 };
 pub use scene::{DirectScene, SurfaceHit, SurfaceMaterial};

@@ -5,13 +5,14 @@
 
 mod common;
 
-use common::{Shape, TestScene, lum, z_threshold};
+use common::{Shape, TestScene, lum};
 use glam::Vec3;
 use veach_bsdf::Lambert;
 use veach_integrator::*;
 use veach_lights::ConstantEnvironment;
 use veach_sampling::Pcg32;
 use veach_sampling::SamplerKind;
+use veach_sampling::stats::z_threshold;
 
 /// z-tests in this file (Šidák-corrected together).
 const COMPARISONS: usize = 7 + 5;

@@ -80,11 +80,11 @@ use veach_integrator::{
     bsdf_technique_sample, light_technique_sample,
 };
 use veach_lights::{ConstantEnvironment, LightPdf, PointLight, TriangleSampling};
-use veach_sampling::{Draw, PdfSolidAngle, Pcg32, Sampler};
 use veach_sampling::stats::{
     CLT_MAX_SKEWNESS as MAX_SKEW, Moments, Skewness, central_moments_from_cumulants,
     cumulants_from_central_moments, z_one_sided, z_threshold, z_threshold_one_sided, z_two_sided,
 };
+use veach_sampling::{Draw, Pcg32, PdfSolidAngle, Sampler};
 
 /// Estimates per strategy per cell.
 const N: usize = 16_384;
@@ -407,7 +407,12 @@ impl Sampler for Fixed {
 }
 
 /// The light technique at (u0, u): `None` for no direction or a delta light.
-fn light_technique(scene: &TestScene, sc: &ShadingContext, u0: f32, u: glam::Vec2) -> Option<QSample> {
+fn light_technique(
+    scene: &TestScene,
+    sc: &ShadingContext,
+    u0: f32,
+    u: glam::Vec2,
+) -> Option<QSample> {
     let s = light_technique_sample(scene, sc, &mut Fixed(u0, u), 0, 1)?;
     let LightPdf::SolidAngle(p_l) = s.densities.light else {
         return None;
@@ -420,7 +425,12 @@ fn light_technique(scene: &TestScene, sc: &ShadingContext, u0: f32, u: glam::Vec
 }
 
 /// The BSDF technique at (uc, u).
-fn bsdf_technique(scene: &TestScene, sc: &ShadingContext, uc: f32, u: glam::Vec2) -> Option<QSample> {
+fn bsdf_technique(
+    scene: &TestScene,
+    sc: &ShadingContext,
+    uc: f32,
+    u: glam::Vec2,
+) -> Option<QSample> {
     let s = bsdf_technique_sample(scene, sc, &mut Fixed(uc, u), 0, 1)?;
     let p_b = s.densities.bsdf.value() as f64;
     let p_l = match s.densities.light {

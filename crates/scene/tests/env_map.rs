@@ -8,7 +8,7 @@ use glam::Vec3;
 use image::Rgb;
 use image::codecs::hdr::HdrEncoder;
 use veach_scene::{
-    EnvironmentOptions, Light, LoadOptions, SceneError, load, load_environment_map, load_toml_str,
+    EnvironmentOptions, Light, LoadOptions, SceneError, load_environment_map, load_toml_str,
     read_environment_image,
 };
 
