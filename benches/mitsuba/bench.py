@@ -4,8 +4,9 @@
     bash benches/mitsuba/install.sh                  # once: mitsuba 3.9.1, numpy, libllvm19
     cargo build --release --bin veach
     python3 benches/mitsuba/bench.py [--runs 5] [--spp 64] [--width 320] [--height 240]
-                                     [--threads 2] [--ref-spp 4096] [--rows mis,tess]
-                                     [--out target/mitsuba-bench] [--check-only]
+                                     [--threads 2] [--ref-spp 4096] [--mitsuba-ref-factor 4]
+                                     [--rows mis,tess] [--out target/mitsuba-bench]
+                                     [--check-only]
 
 Rows (both scenes are written by make_scenes.py from assets/veach-mis/scene.toml):
 * `mis`:  the lecture's layout, 4 analytic sphere lights, 12 triangles, GGX plates
@@ -32,14 +33,15 @@ Per configuration: M samples/s = W·H·spp / seconds; relMSE against the rendere
 reference, mean over pixels and channels of (x − r)² / (r² + 0.01); efficiency 1/(relMSE · s).
 References (cached in `--out`, keyed by the scene file's content, size and spp): veach at
 `--ref-spp` as two halves (seeds 1000 and 1001, its default triangle sampling), Mitsuba with
-the independent sampler at 4 × `--ref-spp` in passes of 256 spp (seeds 1000 + k; even and odd
-passes are its halves). A reference's own noise adds to every relMSE measured against it; the
+the independent sampler at `--mitsuba-ref-factor` (4) × `--ref-spp` in passes of 256 spp
+(seeds 1000 + k; even and odd passes are its halves). A reference's own noise adds to every relMSE measured against it; the
 halves estimate it (E[(h1 − h2)²] = 4 Var(ref)) and it is subtracted: the table's relMSE is
 the measured one minus that term (both are in results.json).
 
 The twin check comes first: for each row, veach's reference against Mitsuba's (compare.py:
-image mean within 1 %, 16 × 16-pixel block means within 3 %). A row whose twins disagree is
-flagged in the table: its ratios do not count.
+image mean within 1 %, 16 × 16-pixel block means within 3 %; with the standard error and
+z-score of each block's difference, from the halves, to tell noise from a real difference). A
+row whose twins disagree is flagged in the table: its ratios do not count.
 
 Writes `--out`/results.json and `--out`/table.md; prints the table and `uptime`.
 """
@@ -153,7 +155,7 @@ def references(mi, veach, args, rows):
         _, toml, xml = ROWS[key]
         toml_p, xml_p = os.path.join(HERE, toml), os.path.join(HERE, xml)
         size = f"{args.width}x{args.height}"
-        vspp, mspp = args.ref_spp, 4 * args.ref_spp
+        vspp, mspp = args.ref_spp, args.mitsuba_ref_factor * args.ref_spp
         vkey = digest(toml_p, extra=f"veach {size} {vspp} power seeds1000,1001")
         mkey = digest(xml_p, extra=f"mitsuba {size} {mspp} independent pass{MITSUBA_REF_PASS}")
         vpath = os.path.join(args.out, f"ref-veach-{key}-{size}-{vspp}spp-{vkey}.exr")
@@ -169,7 +171,8 @@ def references(mi, veach, args, rows):
         vh = [compare.read_exr(vpath + s) for s in (".half1.exr", ".half2.exr")]
         mh = [compare.read_exr(mpath + s) for s in (".half1.exr", ".half2.exr")]
         refs[key] = (0.5 * (vh[0] + vh[1]), 0.5 * (mh[0] + mh[1]),
-                     ref_noise(*vh), ref_noise(*mh))
+                     ref_noise(*vh), ref_noise(*mh),
+                     0.25 * (vh[0] - vh[1]) ** 2, 0.25 * (mh[0] - mh[1]) ** 2)
     return refs
 
 
@@ -180,7 +183,9 @@ def main():
     p.add_argument("--width", type=int, default=320)
     p.add_argument("--height", type=int, default=240)
     p.add_argument("--threads", type=int, default=2)
-    p.add_argument("--ref-spp", type=int, default=4096)
+    p.add_argument("--ref-spp", type=int, default=4096, help="veach's reference spp")
+    p.add_argument("--mitsuba-ref-factor", type=int, default=4,
+                   help="Mitsuba's reference spp = this x --ref-spp")
     p.add_argument("--rows", default="mis,tess")
     p.add_argument("--out", default=os.path.join(ROOT, "target", "mitsuba-bench"))
     p.add_argument("--veach", default=os.path.join(ROOT, "target", "release", "veach"))
@@ -201,12 +206,12 @@ def main():
     refs = references(mi, veach, args, rows)
     twin = {}
     for key in rows:
-        v, m, vn, mn = refs[key]
-        res = compare.compare(v, m)
+        v, m, vn, mn, vvar, mvar = refs[key]
+        res = compare.compare(v, m, var_a=vvar, var_b=mvar)
         res["ref_noise_veach"], res["ref_noise_mitsuba"] = vn, mn
         twin[key] = res
         print(f"[{key}] twin check, {args.width}x{args.height}, veach {args.ref_spp} spp vs "
-              f"Mitsuba {4 * args.ref_spp} spp:\n"
+              f"Mitsuba {args.mitsuba_ref_factor * args.ref_spp} spp:\n"
               + compare.report(res, "veach", "Mitsuba").split("\n", 1)[1]
               + f"\n  the references' own noise (relMSE): veach {vn:.2e}, Mitsuba {mn:.2e}",
               flush=True)
@@ -287,7 +292,7 @@ def summarise(args, rows, configs, results, twin, samples):
     lines = [
         f"{args.width}x{args.height}, {args.spp} spp, 1 light + 1 BSDF sample, power heuristic, "
         f"{args.threads} threads; medians of {args.runs} interleaved runs; relMSE against each "
-        f"renderer's own reference (veach {args.ref_spp} spp, Mitsuba {4 * args.ref_spp} spp), "
+        f"renderer's own reference (veach {args.ref_spp} spp, Mitsuba {args.mitsuba_ref_factor * args.ref_spp} spp), "
         "minus that reference's own noise (estimated from its two halves)",
         "",
         "| scene | renderer | M samples/s | relMSE | efficiency 1/(relMSE·s) | veach / this: samples/s | veach / this: efficiency |",

@@ -75,7 +75,21 @@ def block_means(img, block):
     return out
 
 
-def compare(a, b, block=16, mean_tol=0.01, block_tol=0.03):
+def block_counts(shape, block):
+    h, w = shape[:2]
+    ny, nx = -(-h // block), -(-w // block)
+    c = np.zeros((ny, nx, 1))
+    for j in range(ny):
+        for i in range(nx):
+            c[j, i] = min(block, h - j * block) * min(block, w - i * block)
+    return c
+
+
+def compare(a, b, block=16, mean_tol=0.01, block_tol=0.03, var_a=None, var_b=None):
+    """The criteria of the module docs. `var_a`, `var_b` (optional, per pixel and channel): the
+    variance of each pixel's estimate, e.g. ((h1 − h2)/2)² from two independent halves; with
+    them each block's difference also gets its standard error and a z-score (information: how
+    much of a difference is noise; the pass/fail criteria do not use them)."""
     if a.shape != b.shape:
         raise ValueError(f"sizes differ: {a.shape[1]}x{a.shape[0]} vs {b.shape[1]}x{b.shape[0]}")
     for name, x in (("A", a), ("B", b)):
@@ -115,6 +129,20 @@ def compare(a, b, block=16, mean_tol=0.01, block_tol=0.03):
         "blocks_ok": max_block <= block_tol and dark_ok,
         "dark_ok": dark_ok,
     }
+    if var_a is not None and var_b is not None:
+        n = block_counts(a.shape, block)
+        se = np.sqrt((block_means(var_a, block) + block_means(var_b, block)) / n)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.where(se > 0, (ba - bb) / se, 0.0)
+            se_rel = np.where(dark, 0.0, se / bb)
+        res["max_abs_z"] = float(np.abs(z).max())
+        res["blocks_abs_z_gt_3"] = int((np.abs(z) > 3).sum())
+        res["max_block_se_rel"] = float(se_rel.max())
+        res["median_block_se_rel"] = float(np.median(se_rel[~dark])) if np.any(~dark) else 0.0
+        for w in worst_blocks:
+            j, i = w["y"] // block, w["x"] // block
+            w["z"] = [round(float(v), 2) for v in z[j, i]]
+            w["se_rel"] = [round(float(v), 5) for v in se_rel[j, i]]
     res["ok"] = res["mean_ok"] and res["blocks_ok"]
     return res
 
@@ -131,10 +159,17 @@ def report(res, name_a="A", name_b="B", mean_tol=0.01, block_tol=0.03):
         + (f"; {res['dark_block_channels']} unlit block channels compared absolutely "
            f"{ok(res['dark_ok'])}" if res["dark_block_channels"] else ""),
         f"  relMSE of {name_a} against {name_b}: {res['rel_mse_a_vs_b']:.3e}",
-        "  worst blocks (x, y: A / B, rel): " + "; ".join(
+        "  worst blocks (x, y: A / B, rel" + (", z" if "max_abs_z" in res else "") + "): "
+        + "; ".join(
             f"({w['x']},{w['y']}): {w['a'][0]:.4g}/{w['b'][0]:.4g} {100 * max(w['rel'], key=abs):+.2f} %"
+            + (f", z {max(w['z'], key=abs):+.1f}" if "z" in w else "")
             for w in res["worst_blocks"][:3]),
     ]
+    if "max_abs_z" in res:
+        lines.append(
+            f"  noise of the block differences (from the halves): standard error median "
+            f"{100 * res['median_block_se_rel']:.2f} %, max {100 * res['max_block_se_rel']:.2f} %; "
+            f"max |z| {res['max_abs_z']:.2f}, {res['blocks_abs_z_gt_3']} block channels with |z| > 3")
     return "\n".join(lines)
 
 
