@@ -78,14 +78,30 @@ impl Camera {
         self.aspect.unwrap_or(default)
     }
 
-    /// The camera veach makes up for a file that has none (OBJ, or glTF without cameras): it
-    /// looks down −Z, +Y up, from in front of the box (on the +Z side), centred on it, with a
-    /// vertical field of view of 40°, at the distance where the box's front face (its +Z face)
-    /// fills the image in both directions for an image of aspect `aspect`, plus 5 %. Every
-    /// point of the box then projects into the image, since the rest of the box lies behind
-    /// that face.
+    /// The camera veach makes up for a file that has none (OBJ, or glTF without cameras), with
+    /// a vertical field of view of 40°: [`Camera::frame_bounds_fov`].
     pub fn frame_bounds(bounds: (Vec3, Vec3), aspect: f32) -> Camera {
-        let yfov = 40f32.to_radians();
+        Self::frame_bounds_fov(bounds, aspect, 40f32.to_radians())
+    }
+
+    /// A three-quarter view of the box `bounds` from above its front, the whole box in view.
+    ///
+    /// The camera looks at the box's centre from the direction of azimuth
+    /// [`AUTO_AZIMUTH_DEG`] (from the front, +Z, toward +X) and elevation [`AUTO_ELEVATION_DEG`]
+    /// above the horizontal plane, +Y up (glTF 2.0 §3.4: +Y is up and +Z the front of an asset).
+    /// Its distance is the smallest at which all eight corners of the box project inside the
+    /// central [`AUTO_FILL`] of the image in both directions, for an image of aspect `aspect`
+    /// (width / height) and vertical field of view `yfov` (radians; 40° if not in (0, π)):
+    /// with `d` a corner's offset from the centre in the camera frame (right `x`, up `y`,
+    /// forward `z`) and `t = tan(yfov / 2) · AUTO_FILL`, the distance is
+    /// `max over corners of max(|x| / (t · aspect), |y| / t) − z`. Since the projection of a
+    /// convex box is the convex hull of its corners' projections, the whole box is in view.
+    pub fn frame_bounds_fov(bounds: (Vec3, Vec3), aspect: f32, yfov: f32) -> Camera {
+        let yfov = if yfov > 0.0 && yfov < std::f32::consts::PI {
+            yfov
+        } else {
+            40f32.to_radians()
+        };
         let aspect = if aspect.is_finite() && aspect > 0.0 {
             aspect
         } else {
@@ -98,16 +114,139 @@ impl Camera {
             (Vec3::splat(-1.0), Vec3::splat(1.0))
         };
         let center = 0.5 * (lo + hi);
-        let half = (0.5 * (hi - lo)).max(Vec3::splat(1e-3));
-        let t = (0.5 * yfov).tan();
-        let distance = (half.y / t).max(half.x / (t * aspect)) * 1.05;
+        // Flat boxes get a thickness of 1/1000 of their size, points a size of 1e-3.
+        let half = 0.5 * (hi - lo);
+        let m = half.max_element();
+        let half = if m > 0.0 {
+            half.max(Vec3::splat(1e-3 * m))
+        } else {
+            Vec3::splat(1e-3)
+        };
+        let (az, el) = (
+            AUTO_AZIMUTH_DEG.to_radians(),
+            AUTO_ELEVATION_DEG.to_radians(),
+        );
+        // From the centre toward the eye.
+        let toward_eye = Vec3::new(el.cos() * az.sin(), el.sin(), el.cos() * az.cos());
+        let forward = -toward_eye;
+        let right = forward.cross(Vec3::Y).normalize();
+        let up = right.cross(forward);
+        let ty = (0.5 * yfov).tan() * AUTO_FILL;
+        let tx = ty * aspect;
+        let mut distance = 0.0f32;
+        for k in 0..8 {
+            let corner = Vec3::new(
+                if k & 1 == 0 { -half.x } else { half.x },
+                if k & 2 == 0 { -half.y } else { half.y },
+                if k & 4 == 0 { -half.z } else { half.z },
+            );
+            let (x, y, z) = (corner.dot(right), corner.dot(up), corner.dot(forward));
+            distance = distance.max((x.abs() / tx).max(y.abs() / ty) - z);
+        }
         Camera {
-            name: "auto-framed".to_owned(),
-            position: Vec3::new(center.x, center.y, hi.z + distance),
-            forward: Vec3::NEG_Z,
-            up: Vec3::Y,
+            name: AUTO_FRAMED.to_owned(),
+            position: center + toward_eye * distance,
+            forward,
+            up,
             yfov,
             aspect: None,
         }
+    }
+
+    /// Whether this is the camera veach made up ([`Camera::frame_bounds`]) because the file has
+    /// none.
+    pub fn is_auto_framed(&self) -> bool {
+        self.name == AUTO_FRAMED
+    }
+}
+
+/// The name of the camera that [`Camera::frame_bounds`] makes.
+pub const AUTO_FRAMED: &str = "auto-framed";
+
+/// Azimuth of the automatic camera, degrees from the front (+Z) toward +X.
+pub const AUTO_AZIMUTH_DEG: f32 = 35.0;
+
+/// Elevation of the automatic camera above the horizontal (XZ) plane, degrees.
+pub const AUTO_ELEVATION_DEG: f32 = 25.0;
+
+/// Fraction of the image (in each direction, about its centre) that the automatic camera
+/// fills with the box's corners.
+pub const AUTO_FILL: f32 = 0.9;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Raster position in [0, 1]² (y down) of `p` seen by `c` for an image of aspect `a`, by
+    /// the pinhole model: the tangents of the angles to the optical axis over those of the
+    /// half fields of view.
+    fn project(c: &Camera, a: f32, p: Vec3) -> Option<(f32, f32)> {
+        let d = p - c.position;
+        let z = d.dot(c.forward);
+        if z <= 0.0 {
+            return None;
+        }
+        let t = (0.5 * c.yfov).tan();
+        let sx = d.dot(c.right()) / z / (t * a);
+        let sy = d.dot(c.up) / z / t;
+        Some((0.5 + 0.5 * sx, 0.5 - 0.5 * sy))
+    }
+
+    fn corners((lo, hi): (Vec3, Vec3)) -> impl Iterator<Item = Vec3> {
+        (0..8).map(move |k| {
+            Vec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            )
+        })
+    }
+
+    #[test]
+    fn every_corner_of_the_box_is_in_view_and_one_touches_the_margin() {
+        let boxes = [
+            (Vec3::splat(-0.5), Vec3::splat(0.5)),
+            (Vec3::new(-10.0, 0.0, -0.1), Vec3::new(10.0, 0.2, 0.1)),
+            (Vec3::new(0.0, -3.0, 0.0), Vec3::new(0.1, 3.0, 0.1)),
+            (Vec3::new(100.0, 5.0, -40.0), Vec3::new(101.0, 9.0, 30.0)),
+            (Vec3::ZERO, Vec3::ZERO),
+        ];
+        for b in boxes {
+            for aspect in [0.5, 1.0, 4.0 / 3.0, 3.0] {
+                for fov in [20.0f32, 40.0, 90.0] {
+                    let c = Camera::frame_bounds_fov(b, aspect, fov.to_radians());
+                    let mut extent = 0.0f32;
+                    for p in corners(b) {
+                        let (x, y) = project(&c, aspect, p).expect("corner behind the camera");
+                        assert!(
+                            (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y),
+                            "{b:?} aspect {aspect} fov {fov}: corner {p} at ({x}, {y})"
+                        );
+                        extent = extent.max((x - 0.5).abs()).max((y - 0.5).abs());
+                    }
+                    // Not too far either: some corner reaches the 90 % frame.
+                    assert!(
+                        b.0 == b.1 || (extent - 0.45).abs() < 1e-3,
+                        "{b:?} aspect {aspect} fov {fov}: extent {extent}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_automatic_view_is_from_above_the_front_and_to_the_right() {
+        let b = (Vec3::new(-1.0, 0.0, -2.0), Vec3::new(1.0, 2.0, 0.0));
+        let c = Camera::frame_bounds(b, 4.0 / 3.0);
+        let center = Vec3::new(0.0, 1.0, -1.0);
+        let v = c.position - center;
+        assert!(v.y > 0.0 && v.z > 0.0 && v.x > 0.0, "{v}");
+        // It looks at the centre, upright.
+        assert!(v.normalize().dot(-c.forward) > 0.9999);
+        assert!(c.up.y > 0.0 && c.right().y.abs() < 1e-6);
+        let el = (v.y / v.length()).asin().to_degrees();
+        let az = v.x.atan2(v.z).to_degrees();
+        assert!((el - AUTO_ELEVATION_DEG).abs() < 1e-3 && (az - AUTO_AZIMUTH_DEG).abs() < 1e-3);
+        assert!(c.is_auto_framed() && c.aspect.is_none());
     }
 }

@@ -60,10 +60,12 @@ fn cornell_box_obj() {
             albedo: Vec3::new(0.63, 0.065, 0.05)
         }
     );
-    // No camera in the OBJ: the framing camera looks down -Z at the box, from in front.
+    // No camera in the OBJ: the framing camera looks at the box from above its front (+Z),
+    // three-quarter view (see `Camera::frame_bounds_fov`), and sees all of it.
     let c = &s.cameras[0];
-    assert_eq!(c.forward, Vec3::NEG_Z);
-    assert!(c.position.z > 0.99);
+    assert!(c.is_auto_framed());
+    assert!(c.forward.z < 0.0 && c.forward.y < 0.0 && c.forward.x < 0.0);
+    assert!(c.position.z > 0.99 && c.position.y > 1.0);
     assert!((c.yfov - 40f32.to_radians()).abs() < 1e-6);
     for v in s.triangles.iter().flatten() {
         let d = *v - c.position;
