@@ -37,6 +37,12 @@
 //! coordinates below ~1e8 no product overflows (beyond, an overflow gives NaN, which the
 //! min/max order turns into "no constraint", never into a cull).
 //!
+//! **Filtered queries.** [`Bvh::intersect_filtered`] and [`Bvh::occluded_filtered`] run the same
+//! traversal but count a triangle hit only if a [`HitFilter`] accepts it (alpha-tested
+//! cut-outs): a rejected hit does not shorten the ray, so the traversal goes on to the hits
+//! behind it. They are separate, monomorphised functions (the filter is a generic parameter,
+//! not a trait object), so [`Bvh::intersect`] and [`Bvh::occluded`] are unchanged.
+//!
 //! obvhs's own `CwBvhNode::intersect_ray` is not used: it clamps `1/d` to `±1/ε` when
 //! `|d| <= ε`, which can cull boxes the ray passes through, and it replaces `tmin` by a fixed
 //! `1e-4`, culling boxes that end before `t = 1e-4`.
@@ -223,6 +229,24 @@ fn is_valid(tri: &[Vec3; 3]) -> bool {
     a.cross(b) != glam::DVec3::ZERO
 }
 
+/// Decides whether a candidate triangle hit counts, for [`Bvh::intersect_filtered`] and
+/// [`Bvh::occluded_filtered`] (e.g. an alpha test: `false` where the surface is cut out).
+///
+/// It is called with the caller's triangle index and the hit's barycentric weights `(b1, b2)`
+/// of vertices 1 and 2, for hits inside the ray's current `(0, t_max)`, possibly in any order
+/// and more than once per triangle. Implemented for every `Fn(u32, f32, f32) -> bool`.
+pub trait HitFilter {
+    /// `true` if the hit on triangle `prim` at barycentrics `(b1, b2)` counts.
+    fn accept(&self, prim: u32, b1: f32, b2: f32) -> bool;
+}
+
+impl<F: Fn(u32, f32, f32) -> bool> HitFilter for F {
+    #[inline(always)]
+    fn accept(&self, prim: u32, b1: f32, b2: f32) -> bool {
+        self(prim, b1, b2)
+    }
+}
+
 impl Bvh {
     /// Builds the BVH with obvhs's `medium_build` preset (PLOC, search distance 14 in the upper
     /// levels, 5% reinsertion). An empty slice gives an empty BVH on which every query misses;
@@ -376,6 +400,63 @@ impl Bvh {
         }
     }
 
+    /// [`Bvh::intersect`] counting only the hits that `filter` accepts: the closest hit in
+    /// `(0, ray.t_max)` among accepted ones. With a filter that accepts everything it returns
+    /// what [`Bvh::intersect`] returns.
+    pub fn intersect_filtered<F: HitFilter>(&self, ray: &Ray, filter: &F) -> Option<Hit> {
+        if self.tris.is_empty() || !(ray.t_max > 0.0) {
+            return None;
+        }
+        let w = WatertightRay::new(ray.origin, ray.dir)?;
+        let nr = NodeRay::new(ray.origin, ray.dir);
+        let (slot, h) = if self.depth < STACK_SIZE {
+            let stack = StackStack::<UVec2, STACK_SIZE>::default();
+            match w.kz {
+                0 => self.closest_filtered::<0, _, F>(stack, &w, &nr, ray.t_max, filter),
+                1 => self.closest_filtered::<1, _, F>(stack, &w, &nr, ray.t_max, filter),
+                _ => self.closest_filtered::<2, _, F>(stack, &w, &nr, ray.t_max, filter),
+            }
+        } else {
+            let stack = HeapStack::<UVec2>::new_with_capacity(self.depth + 1);
+            self.closest_filtered::<3, _, F>(stack, &w, &nr, ray.t_max, filter)
+        }?;
+        Some(Hit {
+            t: h.t,
+            prim: self.prim_ids[slot as usize],
+            b1: h.b1,
+            b2: h.b2,
+        })
+    }
+
+    /// [`Bvh::occluded`] counting only the hits that `filter` accepts: `true` iff some
+    /// accepted hit lies in `(0, t_max)`; stops at the first one.
+    pub fn occluded_filtered<F: HitFilter>(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_max: f32,
+        filter: &F,
+    ) -> bool {
+        if self.tris.is_empty() || !(t_max > 0.0) {
+            return false;
+        }
+        let Some(w) = WatertightRay::new(origin, dir) else {
+            return false;
+        };
+        let nr = NodeRay::new(origin, dir);
+        if self.depth < STACK_SIZE {
+            let stack = StackStack::<UVec2, STACK_SIZE>::default();
+            match w.kz {
+                0 => self.any_filtered::<0, _, F>(stack, &w, &nr, t_max, filter),
+                1 => self.any_filtered::<1, _, F>(stack, &w, &nr, t_max, filter),
+                _ => self.any_filtered::<2, _, F>(stack, &w, &nr, t_max, filter),
+            }
+        } else {
+            let stack = HeapStack::<UVec2>::new_with_capacity(self.depth + 1);
+            self.any_filtered::<3, _, F>(stack, &w, &nr, t_max, filter)
+        }
+    }
+
     /// Software prefetch of what the traversal touches next: the triangles of the hit leaves
     /// and the hit internal children of `node`. Incoherent rays on large scenes are bound by
     /// memory latency; issuing these loads together overlaps their misses.
@@ -502,6 +583,93 @@ impl Bvh {
                     if self.test::<KZ>(w, state.primitive_id, t_max).is_some() {
                         hit = true;
                         break 'traversal;
+                    }
+                }
+            );
+        }
+        hit
+    }
+
+    /// [`Bvh::closest`] with a hit filter: a rejected hit neither ends nor shortens the ray.
+    #[inline(always)]
+    fn closest_filtered<const KZ: usize, S: FastStack<UVec2>, F: HitFilter>(
+        &self,
+        stack: S,
+        w: &WatertightRay,
+        nr: &NodeRay,
+        t_max: f32,
+        filter: &F,
+    ) -> Option<(u32, TriangleHit)> {
+        let mut state = State {
+            stack,
+            current_group: uvec2(0, 0x8000_0000),
+            primitive_group: UVec2::ZERO,
+            oct_inv4: nr.oct_inv4,
+            primitive_id: 0,
+            hitmask: 0,
+        };
+        let mut t_max = t_max;
+        let mut best = None;
+        let mut node: &CwBvhNode;
+        traverse!(
+            self.cwbvh,
+            node,
+            state,
+            {
+                let mask = nr.intersect_node(node, t_max, state.oct_inv4);
+                self.prefetch(node, mask, state.oct_inv4);
+                mask
+            },
+            {
+                if let Some(h) = self.test::<KZ>(w, state.primitive_id, t_max) {
+                    let prim = self.prim_ids[state.primitive_id as usize];
+                    if filter.accept(prim, h.b1, h.b2) {
+                        t_max = h.t;
+                        best = Some((state.primitive_id, h));
+                    }
+                }
+            }
+        );
+        best
+    }
+
+    /// [`Bvh::any`] with a hit filter.
+    #[inline(always)]
+    fn any_filtered<const KZ: usize, S: FastStack<UVec2>, F: HitFilter>(
+        &self,
+        stack: S,
+        w: &WatertightRay,
+        nr: &NodeRay,
+        t_max: f32,
+        filter: &F,
+    ) -> bool {
+        let mut state = State {
+            stack,
+            current_group: uvec2(0, 0x8000_0000),
+            primitive_group: UVec2::ZERO,
+            oct_inv4: nr.oct_inv4,
+            primitive_id: 0,
+            hitmask: 0,
+        };
+        let mut node: &CwBvhNode;
+        let mut hit = false;
+        'traversal: {
+            traverse!(
+                self.cwbvh,
+                node,
+                state,
+                {
+                    let mask = nr.intersect_node(node, t_max, state.oct_inv4);
+                    self.prefetch(node, mask, state.oct_inv4);
+                    mask
+                },
+                {
+                    if let Some(h) = self.test::<KZ>(w, state.primitive_id, t_max) {
+                        let prim = self.prim_ids[state.primitive_id as usize];
+                        if filter.accept(prim, h.b1, h.b2) {
+                            hit = true;
+                            break 'traversal;
+                        }
                     }
                 }
             );
