@@ -18,7 +18,7 @@ use veach_lights::{PointLight, SpotLight};
 
 use crate::builder::{Builder, RawTriangle, Xform};
 use crate::texture::{Filter, Texture, WrapMode, decode_image};
-use crate::{Camera, Material, MaterialModel, Overrides, SceneError, TextureBinding};
+use crate::{AlphaMode, Camera, Material, MaterialModel, Overrides, SceneError, TextureBinding};
 
 /// Extensions this loader implements, so that a file may require them.
 const SUPPORTED_REQUIRED: &[&str] = &[
@@ -487,7 +487,17 @@ impl Ctx<'_, '_> {
         info: &gltf::texture::Info,
         srgb: bool,
     ) -> Option<TextureBinding> {
-        let tex = info.texture();
+        self.bind_texture(b, info.texture(), info.tex_coord(), srgb)
+    }
+
+    /// A binding to texture `tex` read with coordinate set `tex_coord`.
+    fn bind_texture(
+        &mut self,
+        b: &mut Builder,
+        tex: gltf::Texture,
+        tex_coord: u32,
+        srgb: bool,
+    ) -> Option<TextureBinding> {
         let key = (tex.index(), srgb);
         let index = match self.scene_textures.get(&key) {
             Some(i) => *i,
@@ -503,7 +513,7 @@ impl Ctx<'_, '_> {
         }?;
         Some(TextureBinding {
             texture: index,
-            tex_coord: self.tex_coord(b, info.tex_coord()),
+            tex_coord: self.tex_coord(b, tex_coord),
         })
     }
 
@@ -559,17 +569,32 @@ impl Ctx<'_, '_> {
             mat.metallic_roughness_texture = pbr
                 .metallic_roughness_texture()
                 .and_then(|t| self.bind(b, &t, false));
-            if m.normal_texture().is_some() {
-                b.warn(self.name, "normal maps are ignored");
+            mat.base_alpha = bc[3];
+            if let Some(n) = m.normal_texture() {
+                mat.normal_texture = self.bind_texture(b, n.texture(), n.tex_coord(), false);
+                let scale = n.scale();
+                mat.normal_scale = if scale.is_finite() { scale } else { 1.0 };
             }
             if m.occlusion_texture().is_some() {
                 b.warn(self.name, "occlusion maps are ignored");
             }
-            if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
-                b.warn(
+            match m.alpha_mode() {
+                gltf::material::AlphaMode::Opaque => {}
+                gltf::material::AlphaMode::Mask => {
+                    // glTF 2.0 §5.19: alphaCutoff defaults to 0.5 (and must not be negative).
+                    let cutoff = m.alpha_cutoff().unwrap_or(0.5);
+                    mat.alpha_mode = AlphaMode::Mask {
+                        cutoff: if cutoff.is_finite() {
+                            cutoff.max(0.0)
+                        } else {
+                            0.5
+                        },
+                    };
+                }
+                gltf::material::AlphaMode::Blend => b.warn(
                     self.name,
-                    "alpha modes MASK and BLEND are ignored (rendered opaque)",
-                );
+                    "alpha mode BLEND is not supported (rendered opaque)",
+                ),
             }
             let strength = m.emissive_strength().unwrap_or(1.0);
             let factor = Vec3::from(m.emissive_factor()) * strength;
@@ -787,6 +812,12 @@ impl Ctx<'_, '_> {
         }
         if prim.get(&Semantic::Colors(0)).is_some() {
             b.warn(self.name, "vertex colours are ignored");
+        }
+        if prim.get(&Semantic::Tangents).is_some() {
+            b.warn(
+                self.name,
+                "TANGENT attributes are not read (normal maps use per-triangle tangents from the UVs)",
+            );
         }
         let positions = self.read_vec3(&pos_acc, "POSITION")?;
         let n = positions.len();

@@ -58,8 +58,11 @@
 //! * Materials: `pbrMetallicRoughness` factors and textures (baseColor sRGB-decoded,
 //!   metallicRoughness with B = metallic and G = roughness), the texture's `texCoord` (0 or 1),
 //!   sampler wrap modes and `magFilter`; `KHR_materials_specular` factors (its textures are
-//!   ignored with a warning); `doubleSided`. Normal, occlusion and transmission maps, alpha
-//!   modes and vertex colours are ignored (with a warning).
+//!   ignored with a warning); `doubleSided`; `normalTexture` with its `scale` (tangent frame
+//!   per triangle from the UVs: [`Material::mapped_normal`]); `alphaMode` `MASK` with
+//!   `alphaCutoff` (cut-outs for every ray: [`AlphaMode`]). Occlusion and transmission maps,
+//!   alpha mode `BLEND` (rendered opaque), `TANGENT` attributes and vertex colours are ignored
+//!   (with a warning).
 //! * Emission: `emissiveFactor` × `emissiveStrength` (× `emissiveTexture`). Each triangle with
 //!   non-zero emission becomes a [`Light::Triangle`] emitting from its front face only unless
 //!   the material is `doubleSided`. **Approximation:** an emitter has one radiance per
@@ -111,7 +114,7 @@ pub use veach_lights::{Light, TriangleSampling};
 
 pub use camera::Camera;
 pub use error::SceneError;
-pub use material::{Material, MaterialModel, TextureBinding};
+pub use material::{AlphaMode, Material, MaterialModel, TextureBinding, uv_derivatives};
 pub use texture::{Filter, Texture, WrapMode};
 
 /// Shading data of one triangle, parallel to [`Scene::triangles`].
