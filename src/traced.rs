@@ -1,13 +1,19 @@
 //! Where a loaded scene meets the accelerator: a `veach-scene` [`Scene`] with its obvhs BVH and
 //! its analytic spheres, as the [`DirectScene`] that the estimators of `veach-integrator` and
 //! `veach render` trace. The integrator itself knows no loader and no format.
+//!
+//! Materials with [`AlphaMode::Mask`] cut holes in their triangles for every ray — camera,
+//! BSDF-sampled and shadow rays — through the BVH's filtered queries
+//! ([`Bvh::intersect_filtered`], [`Bvh::occluded_filtered`]); scenes without such a material use
+//! the unfiltered queries. Normal maps tilt the shading normal ([`veach_scene::Material::mapped_normal`]).
+//! Analytic spheres have no texture coordinates: their materials are opaque and unmapped.
 
 use glam::{Vec2, Vec3};
 use std::time::{Duration, Instant};
 use veach_accel::{Bvh, Ray, intersect_sphere};
 use veach_integrator::{DirectScene, SurfaceHit, SurfaceMaterial};
 use veach_lights::{Light, LightSampler};
-use veach_scene::{Scene, Sphere};
+use veach_scene::{AlphaMode, Scene, Sphere};
 
 /// A loaded scene, its triangles in an obvhs CWBVH, its analytic spheres tested one by one
 /// (scenes have a handful), and power-proportional light selection.
@@ -18,6 +24,8 @@ pub struct TracedScene {
     pub bvh: Bvh,
     sampler: LightSampler,
     environment: Option<u32>,
+    /// Some material is [`AlphaMode::Mask`]: rays use the filtered BVH queries.
+    masked: bool,
     /// Wall time of the BVH build.
     pub build_time: Duration,
 }
@@ -46,17 +54,52 @@ impl TracedScene {
             .iter()
             .position(|l| matches!(l, Light::Environment(_)))
             .map(|i| i as u32);
+        let masked = scene
+            .materials
+            .iter()
+            .any(|m| matches!(m.alpha_mode, AlphaMode::Mask { .. }));
         Ok(TracedScene {
             scene,
             bvh,
             sampler,
             environment,
+            masked,
             build_time,
         })
     }
 
     fn triangle_count(&self) -> u32 {
         self.scene.triangles.len() as u32
+    }
+
+    /// Whether some material cuts out holes ([`AlphaMode::Mask`]), so that rays take the
+    /// filtered BVH queries.
+    pub fn has_cut_outs(&self) -> bool {
+        self.masked
+    }
+
+    /// The alpha test of a hit on triangle `prim` at barycentrics `(b1, b2)`: `false` where its
+    /// material is cut out.
+    #[inline]
+    fn solid(&self, prim: u32, b1: f32, b2: f32) -> bool {
+        let Some(info) = self.scene.triangle_info.get(prim as usize) else {
+            return true;
+        };
+        match self.scene.materials.get(info.material as usize) {
+            Some(m) => !m.is_cut_out(&self.scene.textures, info.uvs_at(Vec2::new(b1, b2))),
+            None => true,
+        }
+    }
+
+    /// The closest triangle hit, alpha-tested when the scene has cut-outs.
+    #[inline]
+    fn triangle_hit(&self, ray: &Ray) -> Option<veach_accel::Hit> {
+        if self.masked {
+            self.bvh
+                .intersect_filtered(ray, &|p, b1, b2| self.solid(p, b1, b2))
+        } else {
+            self.bvh.intersect(ray)
+        }
     }
 }
 
@@ -67,7 +110,7 @@ fn hit_sphere(s: &Sphere, o: Vec3, d: Vec3) -> Option<f32> {
 
 impl DirectScene for TracedScene {
     fn intersect(&self, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
-        let mut best = self.bvh.intersect(&Ray::infinite(origin, dir)).map(|h| {
+        let mut best = self.triangle_hit(&Ray::infinite(origin, dir)).map(|h| {
             let tri = &self.scene.triangles[h.prim as usize];
             let b = Vec2::new(h.b1, h.b2);
             SurfaceHit {
@@ -102,7 +145,12 @@ impl DirectScene for TracedScene {
             .spheres
             .iter()
             .any(|s| hit_sphere(s, origin, dir).is_some_and(|t| t < t_max))
-            || self.bvh.occluded(origin, dir, t_max)
+            || if self.masked {
+                self.bvh
+                    .occluded_filtered(origin, dir, t_max, &|p, b1, b2| self.solid(p, b1, b2))
+            } else {
+                self.bvh.occluded(origin, dir, t_max)
+            }
     }
 
     fn lights(&self) -> &[Light] {
@@ -121,9 +169,21 @@ impl DirectScene for TracedScene {
         let n_tri = self.triangle_count();
         if hit.primitive < n_tri {
             let i = hit.primitive as usize;
+            let info = &self.scene.triangle_info[i];
+            let ns = info.normal_at(hit.uv);
+            let ns = match self.scene.materials.get(info.material as usize) {
+                Some(m) if m.normal_texture.is_some() => m.mapped_normal(
+                    &self.scene.textures,
+                    &self.scene.triangles[i],
+                    &info.uvs,
+                    hit.uv,
+                    ns,
+                ),
+                _ => ns,
+            };
             SurfaceMaterial {
                 bsdf: self.scene.triangle_bsdf(i, hit.uv),
-                ns: self.scene.triangle_info[i].normal_at(hit.uv),
+                ns,
             }
         } else {
             let s = &self.scene.spheres[(hit.primitive - n_tri) as usize];
