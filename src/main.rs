@@ -7,13 +7,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-use veach::TracedScene;
 use veach::image_io;
+use veach::tonemap::{Display, Exposure, ToneMap};
+use veach::{ImageFormat, Lighting, LookAt, Prepared, RenderOptions};
 use veach_integrator::{
-    PinholeCamera, RenderSettings, Strategy, Technique, WeightKind, render_strategy,
-    replay_strategy,
+    RenderSettings, Strategy, Technique, WeightKind, render_strategy, replay_strategy,
 };
-use veach_scene::{LoadOptions, TriangleSampling};
+use veach_lights::Light;
+use veach_scene::{LoadOptions, Scene, TriangleSampling};
 
 /// veach: direct illumination by multiple importance sampling (Veach & Guibas 1995).
 #[derive(Parser)]
@@ -27,7 +28,8 @@ struct Cli {
 enum Command {
     /// Render a scene (.gltf, .glb, .obj or .toml) to EXR and/or PNG.
     Render(RenderArgs),
-    /// Print what a scene holds, and its load and BVH build times.
+    /// Print what a scene holds, how `render` would light it and frame it, and its load and
+    /// BVH build times.
     Info {
         /// The scene file.
         scene: PathBuf,
@@ -51,26 +53,32 @@ enum Command {
 struct RenderArgs {
     /// The scene file.
     scene: PathBuf,
-    /// Linear float EXR output.
+    /// Output image, its format from its extension: .exr (linear float RGB and the --aov
+    /// layers) or .png (8-bit sRGB through --tonemap and --exposure); repeat for several.
+    /// Default: SCENE's name with .exr and with .png, in the current folder.
     #[arg(short, long)]
-    output: Option<PathBuf>,
-    /// sRGB 8-bit PNG output (tone map: 2^exposure, clamp, sRGB).
+    output: Vec<PathBuf>,
+    /// A PNG output (the same as -o FILE; FILE must end in .png).
     #[arg(long)]
     png: Option<PathBuf>,
-    /// Exposure (stops) for the PNG.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    exposure: f32,
-    /// Samples per pixel.
-    #[arg(long, default_value_t = 64)]
-    spp: u32,
+    /// Tone map of PNG outputs: agx (Sobotka's AgX), aces (Narkowicz's ACES fit) or clamp.
+    #[arg(long, default_value_t = ToneMap::Agx)]
+    tonemap: ToneMap,
+    /// Exposure of PNG outputs: stops (x 2^STOPS before the tone map) or auto (log-average
+    /// luminance to 0.18, Reinhard et al. 2002).
+    #[arg(long, default_value = "0", allow_hyphen_values = true)]
+    exposure: Exposure,
+    /// Samples per pixel [default: 64, unlimited with --time].
+    #[arg(long, value_parser = positive_u32, allow_negative_numbers = true)]
+    spp: Option<u32>,
     /// Stop after the first whole pass past this many seconds.
-    #[arg(long)]
+    #[arg(long, value_parser = positive_seconds, allow_negative_numbers = true)]
     time: Option<f64>,
     /// Light samples per shading point (n_L); 0 is pure BSDF sampling.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = non_negative_u32, allow_negative_numbers = true)]
     light_samples: u32,
     /// BSDF samples per shading point (n_B); 0 is pure light sampling.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = non_negative_u32, allow_negative_numbers = true)]
     bsdf_samples: u32,
     /// MIS weight: balance, power, power:BETA, max, cutoff, cutoff:ALPHA, mean.
     #[arg(long, default_value = "balance")]
@@ -79,24 +87,33 @@ struct RenderArgs {
     #[arg(long)]
     one_sample: bool,
     /// Image width.
-    #[arg(long, default_value_t = 320)]
+    #[arg(long, default_value_t = 320, value_parser = positive_u32, allow_negative_numbers = true)]
     width: u32,
-    /// Image height (default: from the camera's aspect, else 240).
-    #[arg(long)]
+    /// Image height (default: from the file camera's aspect ratio, else 4:3).
+    #[arg(long, value_parser = positive_u32, allow_negative_numbers = true)]
     height: Option<u32>,
-    /// Which of the scene's cameras.
-    #[arg(long, default_value_t = 0)]
+    /// Which of the scene's cameras (a file without cameras has one: the automatic
+    /// three-quarter view of its bounds).
+    #[arg(long, default_value_t = 0, value_parser = non_negative_usize, allow_negative_numbers = true)]
     camera: usize,
+    /// Place the camera: EYE:TARGET or EYE:TARGET:UP, each x,y,z (e.g. 0,1,3:0,0,0; up
+    /// defaults to 0,1,0). Keeps the camera's field of view unless --fov is given.
+    #[arg(long, value_parser = parse_look_at, allow_hyphen_values = true)]
+    look_at: Option<LookAt>,
+    /// Vertical field of view in degrees (0 < DEGREES < 180).
+    #[arg(long, value_parser = parse_fov, allow_negative_numbers = true)]
+    fov: Option<f32>,
     /// Seed of the random streams.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = non_negative_u64, allow_negative_numbers = true)]
     seed: u64,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = positive_usize, allow_negative_numbers = true)]
     threads: Option<usize>,
     /// Extra EXR layers: techniques (weighted and unweighted per technique), variance.
     #[arg(long, value_delimiter = ',')]
     aov: Vec<Aov>,
-    /// Add a constant sky of this radiance (e.g. 1 or 0.5,0.6,0.8).
+    /// Light the scene with a constant sky of this radiance (e.g. 1 or 0.5,0.6,0.8), added to
+    /// the file's lights; for a file without lights it replaces veach's default sky and sun.
     #[arg(long, value_parser = parse_rgb)]
     sky: Option<Vec3>,
     /// How emissive triangles are sampled: solid-angle (spherical triangles) or area.
@@ -141,28 +158,112 @@ fn parse_rgb(s: &str) -> Result<Vec3, String> {
     }
 }
 
-fn load(
-    scene: &Path,
-    sky: Option<Vec3>,
-    sampling: TriangleSampling,
-    aspect: f32,
-) -> Result<(TracedScene, Duration)> {
-    if !scene.exists() {
-        bail!("{}: no such file", scene.display());
+/// Parses an integer in `min..=max`, saying what is expected otherwise (clap's own parser
+/// would answer a negative number with its "use --" hint).
+fn int_in(s: &str, min: u128, max: u128, what: &str) -> Result<u128, String> {
+    match s.trim().parse::<i128>() {
+        Ok(v) if v >= min as i128 && v <= max as i128 => Ok(v as u128),
+        Ok(v) if v >= min as i128 => Err(format!("must be a {what} at most {max}")),
+        _ => Err(format!("must be a {what}")),
     }
-    let options = LoadOptions {
-        sky,
-        triangle_sampling: sampling,
-        default_aspect: aspect,
+}
+
+fn positive_u32(s: &str) -> Result<u32, String> {
+    int_in(s, 1, u32::MAX.into(), "positive integer").map(|v| v as u32)
+}
+
+fn non_negative_u32(s: &str) -> Result<u32, String> {
+    int_in(s, 0, u32::MAX.into(), "non-negative integer").map(|v| v as u32)
+}
+
+fn non_negative_u64(s: &str) -> Result<u64, String> {
+    int_in(s, 0, u64::MAX.into(), "non-negative integer").map(|v| v as u64)
+}
+
+fn non_negative_usize(s: &str) -> Result<usize, String> {
+    int_in(s, 0, u32::MAX.into(), "non-negative integer").map(|v| v as usize)
+}
+
+fn positive_usize(s: &str) -> Result<usize, String> {
+    // More threads than this is a typo, not a machine.
+    int_in(s, 1, 4096, "positive integer").map(|v| v as usize)
+}
+
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 1e9 => Ok(v),
+        _ => Err("must be a positive number of seconds".to_owned()),
+    }
+}
+
+fn parse_fov(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v > 0.0 && v < 180.0 => Ok(v),
+        _ => Err("must be a number of degrees between 0 and 180 (exclusive)".to_owned()),
+    }
+}
+
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("'{s}': {e}"))?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(*x, *y, *z)),
+        _ => Err(format!("'{s}': expected three finite numbers x,y,z")),
+    }
+}
+
+fn parse_look_at(s: &str) -> Result<LookAt, String> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let (eye, target, up) = match parts.as_slice() {
+        [e, t] => (parse_vec3(e)?, parse_vec3(t)?, Vec3::Y),
+        [e, t, u] => (parse_vec3(e)?, parse_vec3(t)?, parse_vec3(u)?),
+        _ => return Err("expected EYE:TARGET or EYE:TARGET:UP, each x,y,z".to_owned()),
     };
-    let start = Instant::now();
-    let loaded = veach_scene::load(scene, &options)?;
-    let load_time = start.elapsed();
-    for w in &loaded.stats.warnings {
+    if eye == target {
+        return Err("the eye and the target are the same point".to_owned());
+    }
+    Ok(LookAt { eye, target, up })
+}
+
+fn triangle_sampling(arg: TriangleSamplingArg) -> TriangleSampling {
+    match arg {
+        TriangleSamplingArg::SolidAngle => TriangleSampling::SolidAngle,
+        TriangleSamplingArg::Area => TriangleSampling::Area,
+    }
+}
+
+/// Loads and prepares the scene (lighting, camera, size: [`veach::prepare`]), and prints the
+/// loader's warnings and, for a scene without lights, the lighting veach adds.
+fn load(args: &RenderArgs, strategy: Strategy) -> Result<Prepared> {
+    let options = RenderOptions {
+        width: args.width,
+        height: args.height,
+        spp: args.spp.unwrap_or(1),
+        seed: args.seed,
+        strategy,
+        camera: args.camera,
+        look_at: args.look_at,
+        yfov_deg: args.fov,
+        sky: args.sky,
+        triangle_sampling: triangle_sampling(args.triangle_sampling),
+    };
+    let prepared = veach::prepare(&args.scene, &options)?;
+    for w in &prepared.traced.scene.stats.warnings {
         eprintln!("veach: warning: {w}");
     }
-    let traced = TracedScene::new(loaded).with_context(|| format!("{}", scene.display()))?;
-    Ok((traced, load_time))
+    if prepared.lighting == Lighting::Default {
+        eprintln!(
+            "veach: note: {} has no light; lit by veach's default sky ({}) and sun ({:.3} W/m² \
+             from over the camera's left shoulder); --sky R,G,B lights it with a sky instead",
+            args.scene.display(),
+            veach::DEFAULT_SKY_RADIANCE,
+            veach::DEFAULT_SUN_IRRADIANCE
+        );
+    }
+    Ok(prepared)
 }
 
 fn parse_sample(s: &str) -> Result<(u32, u32, u32), String> {
@@ -180,38 +281,13 @@ fn parse_sample(s: &str) -> Result<(u32, u32, u32), String> {
 fn render(args: RenderArgs) -> Result<()> {
     if let Some(t) = args.threads {
         rayon::ThreadPoolBuilder::new()
-            .num_threads(t.max(1))
+            .num_threads(t)
             .build_global()
             .context("cannot set the thread count")?;
     }
-    let sampling = match args.triangle_sampling {
-        TriangleSamplingArg::SolidAngle => TriangleSampling::SolidAngle,
-        TriangleSamplingArg::Area => TriangleSampling::Area,
-    };
-    let default_aspect = args.width as f32 / args.height.unwrap_or(240) as f32;
-    let (traced, load_time) = load(&args.scene, args.sky, sampling, default_aspect)?;
-    let cameras = &traced.scene.cameras;
-    let Some(cam) = cameras.get(args.camera) else {
-        bail!(
-            "{}: camera {} does not exist (the scene has {})",
-            args.scene.display(),
-            args.camera,
-            cameras.len()
-        );
-    };
-    let width = args.width.max(1);
-    let height = args.height.unwrap_or_else(|| match cam.aspect {
-        Some(a) => ((width as f32 / a).round() as u32).max(1),
-        None => 240,
-    });
-    let camera =
-        PinholeCamera::new(cam.position, cam.forward, cam.up, cam.yfov).with_context(|| {
-            format!(
-                "{}: camera {} is degenerate",
-                args.scene.display(),
-                args.camera
-            )
-        })?;
+    if let Some(h) = args.height {
+        veach::check_size(args.width, h)?;
+    }
     if args.light_samples == 0 && args.bsdf_samples == 0 {
         bail!("--light-samples and --bsdf-samples cannot both be 0");
     }
@@ -228,6 +304,14 @@ fn render(args: RenderArgs) -> Result<()> {
             bsdf_samples: args.bsdf_samples,
         }
     };
+    let outputs = outputs(&args)?;
+    let prepared = load(&args, strategy)?;
+    let (traced, camera, width, height) = (
+        &prepared.traced,
+        &prepared.pinhole,
+        prepared.width,
+        prepared.height,
+    );
     if let Some((x, y, sample)) = args.debug_sample {
         if x >= width || y >= height {
             bail!("--debug-sample {x},{y}: outside the {width}x{height} image");
@@ -240,7 +324,7 @@ fn render(args: RenderArgs) -> Result<()> {
             seed: args.seed,
             pass_spp: 1,
         };
-        let r = replay_strategy(&traced, &camera, strategy, &settings, (x, y, sample));
+        let r = replay_strategy(traced, camera, strategy, &settings, (x, y, sample));
         println!(
             "pixel ({x}, {y}) sample {sample}, seed {}, strategy {strategy:?}",
             args.seed
@@ -274,31 +358,6 @@ fn render(args: RenderArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let outputs: Vec<PathBuf> = args.output.iter().chain(args.png.iter()).cloned().collect();
-    let exr_path = match (&args.output, &args.png) {
-        (None, None) => Some(PathBuf::from(format!(
-            "{}.exr",
-            args.scene
-                .file_stem()
-                .map(|s| s.to_string_lossy())
-                .unwrap_or_default()
-        ))),
-        (o, _) => o.clone(),
-    };
-    for p in outputs.iter().chain(exr_path.iter()) {
-        let dir = p
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        if !dir.is_dir() {
-            bail!(
-                "{}: cannot write: folder {} does not exist",
-                p.display(),
-                dir.display()
-            );
-        }
-    }
-
     static CANCEL: AtomicBool = AtomicBool::new(false);
     let _ = ctrlc::set_handler(|| {
         if CANCEL.swap(true, Ordering::SeqCst) {
@@ -312,10 +371,10 @@ fn render(args: RenderArgs) -> Result<()> {
     let settings = RenderSettings {
         width,
         height,
-        spp: if args.time.is_some() && args.spp == 64 {
-            u32::MAX
-        } else {
-            args.spp.max(1)
+        spp: match (args.spp, args.time) {
+            (Some(n), _) => n,
+            (None, Some(_)) => u32::MAX,
+            (None, None) => 64,
         },
         time_limit: args.time.map(Duration::from_secs_f64),
         seed: args.seed,
@@ -335,7 +394,7 @@ fn render(args: RenderArgs) -> Result<()> {
         bar
     };
     let start = Instant::now();
-    let film = render_strategy(&traced, &camera, strategy, &settings, Some(&CANCEL), &|p| {
+    let film = render_strategy(traced, camera, strategy, &settings, Some(&CANCEL), &|p| {
         bar.set_position(p.samples_done);
         let secs = p.elapsed.as_secs_f64().max(1e-9);
         bar.set_message(format!(
@@ -348,21 +407,35 @@ fn render(args: RenderArgs) -> Result<()> {
 
     let (w, h) = (film.width as usize, film.height as usize);
     let mean = film.mean();
-    if let Some(p) = &exr_path {
-        let mut layers: Vec<(&str, Vec<Vec3>)> = Vec::new();
-        if args.aov.contains(&Aov::Techniques) {
-            layers.push(("light", film.technique(Technique::Light, true)));
-            layers.push(("bsdf", film.technique(Technique::Bsdf, true)));
-            layers.push(("light_unweighted", film.technique(Technique::Light, false)));
-            layers.push(("bsdf_unweighted", film.technique(Technique::Bsdf, false)));
+    let display = Display {
+        tonemap: args.tonemap,
+        exposure: args.exposure,
+    };
+    for (p, format) in &outputs {
+        match format {
+            ImageFormat::Exr => {
+                let mut layers: Vec<(&str, Vec<Vec3>)> = Vec::new();
+                if args.aov.contains(&Aov::Techniques) {
+                    layers.push(("light", film.technique(Technique::Light, true)));
+                    layers.push(("bsdf", film.technique(Technique::Bsdf, true)));
+                    layers.push(("light_unweighted", film.technique(Technique::Light, false)));
+                    layers.push(("bsdf_unweighted", film.technique(Technique::Bsdf, false)));
+                }
+                if args.aov.contains(&Aov::Variance) {
+                    layers.push(("variance", film.variance_of_mean()));
+                }
+                image_io::write_exr(p, w, h, &mean, &layers, film.spp)?;
+            }
+            ImageFormat::Png => {
+                let stops = veach::tonemap::write_png(p, w, h, &mean, &display)?;
+                if display.exposure == Exposure::Auto {
+                    eprintln!(
+                        "veach: {}: --exposure auto chose {stops:+.2} stops",
+                        p.display()
+                    );
+                }
+            }
         }
-        if args.aov.contains(&Aov::Variance) {
-            layers.push(("variance", film.variance_of_mean()));
-        }
-        image_io::write_exr(p, w, h, &mean, &layers, film.spp)?;
-    }
-    if let Some(p) = &args.png {
-        image_io::write_png(p, w, h, &mean, args.exposure)?;
     }
     let samples = film.spp as f64 * (w * h) as f64;
     let rays_per_sample = 1.0
@@ -381,7 +454,7 @@ fn render(args: RenderArgs) -> Result<()> {
         h,
         film.spp,
         seconds,
-        load_time.as_secs_f64(),
+        prepared.load_time.as_secs_f64(),
         traced.build_time.as_secs_f64(),
         samples / seconds / 1e6,
         samples * rays_per_sample / seconds / 1e6,
@@ -390,11 +463,208 @@ fn render(args: RenderArgs) -> Result<()> {
     Ok(())
 }
 
+/// The output files and their formats (from the extensions), checked before rendering: a known
+/// extension, an existing folder. Without `-o` and `--png`: SCENE's stem with `.exr` and `.png`.
+fn outputs(args: &RenderArgs) -> Result<Vec<(PathBuf, ImageFormat)>> {
+    let mut paths = args.output.clone();
+    if let Some(p) = &args.png {
+        if ImageFormat::from_path(p).ok() != Some(ImageFormat::Png) {
+            bail!(
+                "--png {}: the file name must end in .png (the format follows the extension: \
+                 -o {} writes what its name says)",
+                p.display(),
+                p.display()
+            );
+        }
+        paths.push(p.clone());
+    }
+    if paths.is_empty() {
+        let stem = args
+            .scene
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "veach".to_owned());
+        paths.push(PathBuf::from(format!("{stem}.exr")));
+        paths.push(PathBuf::from(format!("{stem}.png")));
+    }
+    let mut out = Vec::new();
+    for p in paths {
+        let format = ImageFormat::from_path(&p)?;
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            bail!(
+                "{}: cannot write: folder {} does not exist",
+                p.display(),
+                dir.display()
+            );
+        }
+        out.push((p, format));
+    }
+    Ok(out)
+}
+
+/// `x` with `digits` significant digits: fixed notation between 10⁻³ and 10⁶, else scientific;
+/// zero (of either sign) is `0`.
+fn significant(x: f64, digits: usize) -> String {
+    if x == 0.0 {
+        return "0".to_owned();
+    }
+    let prec = digits.max(1) - 1;
+    let sci = format!("{x:.prec$e}");
+    // The decimal exponent after rounding to `digits` digits (exact, unlike floor(log10 |x|)).
+    let exp: i64 = sci
+        .rsplit_once('e')
+        .and_then(|(_, e)| e.parse().ok())
+        .unwrap_or(0);
+    if x.is_finite() && (-3..6).contains(&exp) {
+        let decimals = (prec as i64 - exp).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        sci
+    }
+}
+
+fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// What `veach info` prints about a scene: what it holds, how it is lit, its cameras (camera 0
+/// as `render` frames it at the default 4:3), its bounds and what loading found. Each warning
+/// is listed once.
+fn describe(scene: &Scene, lighting: Lighting) -> Result<String> {
+    let mut s = String::new();
+    s += &format!(
+        "triangles: {} ({} emissive), spheres: {}\n",
+        scene.triangles.len(),
+        scene.emissive_triangle_count(),
+        scene.spheres.len()
+    );
+    let kinds = [
+        ("triangle", "triangle"),
+        ("sphere", "sphere"),
+        ("point", "point"),
+        ("spot", "spot"),
+        ("directional", "directional"),
+        ("environment", "environment"),
+    ];
+    let mut counts = [0usize; 6];
+    for l in &scene.lights {
+        counts[match l {
+            Light::Triangle(_) => 0,
+            Light::Sphere(_) => 1,
+            Light::Point(_) => 2,
+            Light::Spot(_) => 3,
+            Light::Directional(_) => 4,
+            Light::Environment(_) => 5,
+        }] += 1;
+    }
+    let by_kind: Vec<String> = kinds
+        .iter()
+        .zip(counts)
+        .filter(|(_, n)| *n > 0)
+        .map(|((k, _), n)| format!("{n} {k}"))
+        .collect();
+    // The sum of an empty f32 iterator is -0.0; adding 0.0 makes it +0.
+    let power: f64 = scene
+        .lights
+        .iter()
+        .filter(|l| !matches!(l, Light::Environment(_) | Light::Directional(_)))
+        .map(|l| f64::from(l.power()))
+        .sum::<f64>()
+        + 0.0;
+    if scene.lights.is_empty() {
+        s += "lights: none\n";
+    } else {
+        s += &format!(
+            "lights: {} ({}); power of the finite ones: {} W\n",
+            scene.lights.len(),
+            by_kind.join(", "),
+            significant(power, 5)
+        );
+    }
+    s += &format!("lighting: {lighting}\n");
+    s += &format!(
+        "materials: {}, textures: {}, cameras: {}\n",
+        scene.materials.len(),
+        scene.textures.len(),
+        scene.cameras.len()
+    );
+    let v = |v: Vec3| {
+        format!(
+            "[{}, {}, {}]",
+            significant(v.x.into(), 4),
+            significant(v.y.into(), 4),
+            significant(v.z.into(), 4)
+        )
+    };
+    for (i, c) in scene.cameras.iter().enumerate() {
+        let c = if c.is_auto_framed() {
+            veach::choose_camera(scene, i, None, None, 4.0 / 3.0)?
+        } else {
+            c.clone()
+        };
+        let what = if c.is_auto_framed() {
+            " (automatic three-quarter view of the bounds, at 4:3)".to_owned()
+        } else {
+            String::new()
+        };
+        s += &format!(
+            "camera {i}: {}{what}: eye {} forward {} up {} yfov {}°{}\n",
+            c.name,
+            v(c.position),
+            v(c.forward),
+            v(c.up),
+            significant(c.yfov.to_degrees().into(), 4),
+            c.aspect
+                .map(|a| format!(" aspect {}", significant(a.into(), 4)))
+                .unwrap_or_default()
+        );
+        if i == 0 && lighting == Lighting::Default {
+            s += &format!(
+                "  default sun for camera 0: toward the light {}\n",
+                v(veach::default_sun_direction(&c))
+            );
+        }
+    }
+    let (lo, hi) = scene.bounds;
+    s += &format!("bounds: {} .. {}\n", v(lo), v(hi));
+    let st = &scene.stats;
+    s += &format!(
+        "load: {} ms, {} dropped as degenerate, {} skipped, {}",
+        significant(st.load_time.as_secs_f64() * 1e3, 3),
+        plural(st.degenerate_triangles, "primitive", "primitives"),
+        plural(st.skipped_primitives, "primitive", "primitives"),
+        plural(st.warnings.len(), "warning", "warnings")
+    );
+    let mut seen = std::collections::HashSet::new();
+    for w in &st.warnings {
+        if seen.insert(w) {
+            s += "\n  warning: ";
+            s += w;
+        }
+    }
+    Ok(s)
+}
+
 fn info(scene: PathBuf, sky: Option<Vec3>) -> Result<()> {
-    let (traced, load_time) = load(&scene, sky, TriangleSampling::SolidAngle, 4.0 / 3.0)?;
-    println!("{}", traced.scene.summary());
+    let options = LoadOptions {
+        sky,
+        triangle_sampling: TriangleSampling::SolidAngle,
+        default_aspect: 4.0 / 3.0,
+    };
+    let start = Instant::now();
+    let (loaded, lighting) = veach::load_lit(&scene, &options)?;
+    let load_time = start.elapsed();
+    println!("{}", describe(&loaded, lighting)?);
+    let start = Instant::now();
+    let bvh = veach::accel::Bvh::build(&loaded.triangles);
+    let build_time = start.elapsed();
+    drop(bvh);
     println!("load time: {:.3} s", load_time.as_secs_f64());
-    println!("bvh build time: {:.3} s", traced.build_time.as_secs_f64());
+    println!("bvh build time: {:.3} s", build_time.as_secs_f64());
     Ok(())
 }
 
@@ -403,14 +673,15 @@ fn compare(a: PathBuf, b: PathBuf, json: bool) -> Result<()> {
     let ib = image_io::read_exr(&b)?;
     let c = image_io::compare(&ia, &ib)
         .with_context(|| format!("{} vs {}", a.display(), b.display()))?;
+    // Seven significant digits (f32 images: more would be noise), in scientific notation.
     if json {
         println!(
-            "{{\"mse\": {:e}, \"rel_mse\": {:e}, \"mean_abs_rel\": {:e}, \"max_abs_diff\": {:e}}}",
+            "{{\"mse\": {:.6e}, \"rel_mse\": {:.6e}, \"mean_abs_rel\": {:.6e}, \"max_abs_diff\": {:.6e}}}",
             c.mse, c.rel_mse, c.mean_abs_rel, c.max_abs_diff
         );
     } else {
         println!(
-            "mse: {:e}\nrel_mse: {:e}\nmean_abs_rel: {:e}\nmax_abs_diff: {:e}",
+            "mse: {:.6e}\nrel_mse: {:.6e}\nmean_abs_rel: {:.6e}\nmax_abs_diff: {:.6e}",
             c.mse, c.rel_mse, c.mean_abs_rel, c.max_abs_diff
         );
     }

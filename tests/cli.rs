@@ -67,7 +67,7 @@ fn render_writes_a_readable_exr_and_png() {
         "{}",
         String::from_utf8_lossy(&cmp.stderr)
     );
-    assert!(text.contains("rel_mse: 0e0"), "{text}");
+    assert!(text.contains("rel_mse: 0.000000e0"), "{text}");
 }
 
 #[test]
