@@ -29,7 +29,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene (.gltf, .glb, .obj or .toml) to EXR and/or PNG.
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// Print what a scene holds, how `render` would light it and frame it, and its load and
     /// BVH build times.
     Info {
@@ -882,7 +882,7 @@ fn compare(a: PathBuf, b: PathBuf, json: bool) -> Result<()> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Render(args) => render(args),
+        Command::Render(args) => render(*args),
         Command::Info { scene, sky } => info(scene, sky),
         Command::Merge {
             parts,

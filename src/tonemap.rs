@@ -214,7 +214,7 @@ fn agx(x: Vec3) -> Vec3 {
     let inset = Mat3::from_cols(
         Vec3::new(0.842_479_06, 0.042_328_242, 0.042_375_655),
         Vec3::new(0.078_433_6, 0.878_468_6, 0.078_433_6),
-        Vec3::new(0.079_223_745, 0.079_166_13, 0.879_142_97),
+        Vec3::new(0.079_223_745, 0.079_166_13, 0.879_143),
     );
     let outset = Mat3::from_cols(
         Vec3::new(1.196_879, -0.052_896_85, -0.052_971_635),
@@ -331,7 +331,7 @@ mod tests {
     fn auto_exposure_brings_the_log_average_to_the_key() {
         // A uniform image of luminance L gets log2(0.18 / (L + δ)).
         for l in [0.01f32, 0.18, 3.0] {
-            let s = auto_exposure(&vec![Vec3::splat(l); 16]);
+            let s = auto_exposure(&[Vec3::splat(l); 16]);
             let want = (0.18 / (f64::from(l) + 1e-4)).log2() as f32;
             assert!((s - want).abs() < 1e-4, "{l}: {s} vs {want}");
         }
