@@ -126,6 +126,7 @@ use veach::image_io::{RenderInfo, RgbImage, read_exr, write_exr};
 use veach::integrator::{
     Film, FilmLayers, PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy,
 };
+use veach::sampling::SamplerKind;
 use veach::scene::{LoadOptions, Scene, TriangleSampling, load, load_toml_str};
 
 /// The benchmark's error type.
@@ -383,6 +384,7 @@ fn load_options(sampling: TriangleSampling, size: (u32, u32)) -> LoadOptions {
         sky: None,
         triangle_sampling: sampling,
         default_aspect: size.0 as f32 / size.1 as f32,
+        environment: None,
     }
 }
 
@@ -452,6 +454,7 @@ pub fn timed_render(
     seed: u64,
 ) -> (Film, Cost) {
     let settings = RenderSettings {
+        sampler: SamplerKind::Independent,
         width: size.0,
         height: size.1,
         spp,

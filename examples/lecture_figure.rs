@@ -38,9 +38,10 @@ use std::time::Instant;
 use veach::TracedScene;
 use veach::image_io::{RenderInfo, tonemap, write_exr};
 use veach::integrator::{
-    BSDF, Balance, DirectLighting, Film, FilmLayers, LIGHT, PinholeCamera, RenderSettings,
-    Strategy, WeightKind, render,
+    Balance, DirectLighting, Film, FilmLayers, PinholeCamera, RenderSettings, Strategy, Technique,
+    WeightKind, render,
 };
+use veach::sampling::SamplerKind;
 use veach::scene::{LoadOptions, load};
 
 type Result<T> = std::result::Result<T, Box<dyn Error>>;
@@ -184,6 +185,7 @@ fn main() -> Result<()> {
     let scene = TracedScene::new(scene).map_err(|e| format!("{}: {e}", scene_path.display()))?;
 
     let settings = |spp: u32| RenderSettings {
+        sampler: SamplerKind::Independent,
         width: WIDTH,
         height,
         spp,
@@ -240,14 +242,14 @@ fn main() -> Result<()> {
             file: "mis_w1_bsdf",
             title: "W1 × BRDF SAMPLING".into(),
             subtitle: format!("PART OF MIS, {:.2} S", mis.seconds),
-            pixels: mis.film.technique(BSDF, true),
+            pixels: mis.film.technique(Technique::Bsdf, true),
             spp: mis.film.spp,
         },
         Panel {
             file: "mis_w2_light",
             title: "W2 × LIGHT SAMPLING".into(),
             subtitle: format!("PART OF MIS, {:.2} S", mis.seconds),
-            pixels: mis.film.technique(LIGHT, true),
+            pixels: mis.film.technique(Technique::Light, true),
             spp: mis.film.spp,
         },
     ];

@@ -112,7 +112,7 @@ pub struct RenderInfo {
 
 impl RenderInfo {
     /// The settings of a render of `scene` with `spp` samples, `seed` and `strategy`, by the
-    /// independent sampler and the direct integrator; no scene hash, render time or other
+    /// independent sampler and the integrator the strategy names; no scene hash, render time or other
     /// settings (set those fields where they are known).
     pub fn new(scene: impl Into<String>, spp: u32, seed: u64, strategy: Strategy) -> RenderInfo {
         RenderInfo {
@@ -122,7 +122,11 @@ impl RenderInfo {
             seed,
             sampler: "independent".into(),
             strategy: strategy_text(strategy),
-            integrator: "direct".into(),
+            integrator: match strategy {
+                Strategy::Path { .. } => "path",
+                Strategy::Multi { .. } | Strategy::OneSample { .. } => "direct",
+            }
+            .into(),
             render_time: 0.0,
             settings: String::new(),
             version: VERSION.into(),
@@ -220,6 +224,17 @@ pub fn strategy_text(strategy: Strategy) -> String {
             light_samples,
             bsdf_samples,
         } => format!("multi {weight:?} {light_samples}+{bsdf_samples}"),
+        Strategy::Path {
+            weight,
+            light_samples,
+            bsdf_samples,
+            max_depth,
+            roulette,
+        } => format!(
+            "path {weight:?} {light_samples}+{bsdf_samples} max_depth={} rr_depth={}",
+            max_depth.map_or("unbounded".to_string(), |d| d.to_string()),
+            roulette.start_depth
+        ),
         Strategy::OneSample {
             weight,
             light_probability,

@@ -1,4 +1,4 @@
-//! The `veach` command line: `render`, `merge`, `info`, `compare`.
+//! The `veach` command line: `render`, `info`, `compare`.
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
@@ -7,13 +7,16 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-use veach::TracedScene;
 use veach::image_io;
+use veach::tonemap::{Display, Exposure, ToneMap};
+use veach::{ImageFormat, Lighting, LookAt, Prepared, RenderOptions};
 use veach_integrator::{
-    BSDF, FilmLayers, LIGHT, Part, PinholeCamera, RenderSettings, Strategy, WeightKind,
-    render_strategy, replay_strategy,
+    FilmLayers, Part, RenderSettings, RussianRoulette, Strategy, WeightKind, render_strategy,
+    replay_strategy,
 };
-use veach_scene::{LoadOptions, TriangleSampling};
+use veach_lights::Light;
+use veach_sampling::SamplerKind;
+use veach_scene::{EnvironmentOptions, LoadOptions, Scene, TriangleSampling};
 
 /// veach: direct illumination by multiple importance sampling (Veach & Guibas 1995).
 #[derive(Parser)]
@@ -26,8 +29,9 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene (.gltf, .glb, .obj or .toml) to EXR and/or PNG.
-    Render(RenderArgs),
-    /// Print what a scene holds, and its load and BVH build times.
+    Render(Box<RenderArgs>),
+    /// Print what a scene holds, how `render` would light it and frame it, and its load and
+    /// BVH build times.
     Info {
         /// The scene file.
         scene: PathBuf,
@@ -67,31 +71,32 @@ enum Command {
 struct RenderArgs {
     /// The scene file.
     scene: PathBuf,
-    /// Linear float EXR output.
+    /// Output image, its format from its extension: .exr (linear float RGB and the --aov
+    /// layers) or .png (8-bit sRGB through --tonemap and --exposure); repeat for several.
+    /// Default: SCENE's name with .exr and with .png, in the current folder.
     #[arg(short, long)]
-    output: Option<PathBuf>,
-    /// sRGB 8-bit PNG output (tone map: 2^exposure, clamp, sRGB).
+    output: Vec<PathBuf>,
+    /// A PNG output (the same as -o FILE; FILE must end in .png).
     #[arg(long)]
     png: Option<PathBuf>,
-    /// Exposure (stops) for the PNG.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    exposure: f32,
-    /// Samples per pixel.
-    #[arg(long, default_value_t = 64)]
-    spp: u32,
+    /// Tone map of PNG outputs: agx (Sobotka's AgX), aces (Narkowicz's ACES fit) or clamp.
+    #[arg(long, default_value_t = ToneMap::Agx)]
+    tonemap: ToneMap,
+    /// Exposure of PNG outputs: stops (x 2^STOPS before the tone map) or auto (log-average
+    /// luminance to 0.18, Reinhard et al. 2002).
+    #[arg(long, default_value = "0", allow_hyphen_values = true)]
+    exposure: Exposure,
+    /// Samples per pixel [default: 64, unlimited with --time].
+    #[arg(long, value_parser = positive_u32, allow_negative_numbers = true)]
+    spp: Option<u32>,
     /// Stop after the first whole pass past this many seconds.
-    #[arg(long)]
+    #[arg(long, value_parser = positive_seconds, allow_negative_numbers = true)]
     time: Option<f64>,
-    /// Render only part K of N (0 ≤ K < N): for every pixel the samples K·spp/N ..
-    /// (K+1)·spp/N, written as a partial EXR for `veach merge`. Not with --time (a time budget
-    /// leaves the sample range unknown) nor --png (merge writes the PNG).
-    #[arg(long, value_name = "K/N", value_parser = parse_part, conflicts_with_all = ["time", "png"])]
-    part: Option<Part>,
     /// Light samples per shading point (n_L); 0 is pure BSDF sampling.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = non_negative_u32, allow_negative_numbers = true)]
     light_samples: u32,
     /// BSDF samples per shading point (n_B); 0 is pure light sampling.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = non_negative_u32, allow_negative_numbers = true)]
     bsdf_samples: u32,
     /// MIS weight: balance, power, power:BETA, max, cutoff, cutoff:ALPHA, mean.
     #[arg(long, default_value = "balance")]
@@ -100,25 +105,34 @@ struct RenderArgs {
     #[arg(long)]
     one_sample: bool,
     /// Image width.
-    #[arg(long, default_value_t = 320)]
+    #[arg(long, default_value_t = 320, value_parser = positive_u32, allow_negative_numbers = true)]
     width: u32,
-    /// Image height (default: from the camera's aspect, else 240).
-    #[arg(long)]
+    /// Image height (default: from the file camera's aspect ratio, else 4:3).
+    #[arg(long, value_parser = positive_u32, allow_negative_numbers = true)]
     height: Option<u32>,
-    /// Which of the scene's cameras.
-    #[arg(long, default_value_t = 0)]
+    /// Which of the scene's cameras (a file without cameras has one: the automatic
+    /// three-quarter view of its bounds).
+    #[arg(long, default_value_t = 0, value_parser = non_negative_usize, allow_negative_numbers = true)]
     camera: usize,
+    /// Place the camera: EYE:TARGET or EYE:TARGET:UP, each x,y,z (e.g. 0,1,3:0,0,0; up
+    /// defaults to 0,1,0). Keeps the camera's field of view unless --fov is given.
+    #[arg(long, value_parser = parse_look_at, allow_hyphen_values = true)]
+    look_at: Option<LookAt>,
+    /// Vertical field of view in degrees (0 < DEGREES < 180).
+    #[arg(long, value_parser = parse_fov, allow_negative_numbers = true)]
+    fov: Option<f32>,
     /// Seed of the random streams.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = non_negative_u64, allow_negative_numbers = true)]
     seed: u64,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = positive_usize, allow_negative_numbers = true)]
     threads: Option<usize>,
     /// Extra EXR layers: techniques (weighted and unweighted per technique, and emission),
     /// emission, albedo, normal (first hit, for denoisers), variance (of the mean), all.
     #[arg(long, value_delimiter = ',')]
     aov: Vec<Aov>,
-    /// Add a constant sky of this radiance (e.g. 1 or 0.5,0.6,0.8).
+    /// Light the scene with a constant sky of this radiance (e.g. 1 or 0.5,0.6,0.8), added to
+    /// the file's lights; for a file without lights it replaces veach's default sky and sun.
     #[arg(long, value_parser = parse_rgb)]
     sky: Option<Vec3>,
     /// How emissive triangles are sampled: solid-angle (spherical triangles) or area.
@@ -131,6 +145,36 @@ struct RenderArgs {
     /// stream), print what it computed, and write no image (like pbrt-v4's --debugstart).
     #[arg(long, value_parser = parse_sample)]
     debug_sample: Option<(u32, u32, u32)>,
+    /// Render only part K of N (0 ≤ K < N): for every pixel the samples K·spp/N ..
+    /// (K+1)·spp/N, written as a partial EXR for `veach merge`. Not with --time (a time budget
+    /// leaves the sample range unknown) nor --png (merge writes the PNG).
+    #[arg(long, value_name = "K/N", value_parser = parse_part, conflicts_with_all = ["time", "png"])]
+    part: Option<Part>,
+    /// direct: direct lighting only (the lecture's estimator); path: a path tracer with the
+    /// same MIS weights at every vertex.
+    #[arg(long, value_enum, default_value = "direct")]
+    integrator: IntegratorArg,
+    /// Path tracer: the most bounces (1 is direct lighting), or "unbounded" (Russian roulette
+    /// and escaping rays end paths).
+    #[arg(long, default_value = "unbounded", value_parser = parse_depth)]
+    max_depth: MaxDepth,
+    /// Path tracer: the first depth at which Russian roulette may end a path.
+    #[arg(long, default_value_t = 3)]
+    rr_depth: u32,
+    /// Where the sample points come from: sobol (Owen-scrambled Sobol, Burley 2020) or
+    /// independent (PCG32).
+    #[arg(long, default_value = "sobol")]
+    sampler: SamplerKind,
+    /// An equirectangular (2:1) .hdr or .exr environment map lighting the scene from infinity
+    /// (image centre along +X, top row up; see `veach_lights::EnvironmentMap`).
+    #[arg(long)]
+    env: Option<PathBuf>,
+    /// Rotation of the environment map about +Y, in degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    env_rotation: f32,
+    /// Scale of the environment map's radiance.
+    #[arg(long, default_value_t = 1.0)]
+    env_intensity: f32,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -168,6 +212,26 @@ fn parse_part(s: &str) -> Result<Part, String> {
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum IntegratorArg {
+    Direct,
+    Path,
+}
+
+/// `--max-depth`: a positive number of bounces, or unbounded.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+struct MaxDepth(Option<u32>);
+
+fn parse_depth(s: &str) -> Result<MaxDepth, String> {
+    match s {
+        "unbounded" | "inf" | "infinite" => Ok(MaxDepth(None)),
+        _ => match s.parse::<u32>() {
+            Ok(d) if d >= 1 => Ok(MaxDepth(Some(d))),
+            _ => Err(format!("'{s}': expected a depth >= 1 or 'unbounded'")),
+        },
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug, clap::ValueEnum)]
 enum TriangleSamplingArg {
     SolidAngle,
     Area,
@@ -191,28 +255,118 @@ fn parse_rgb(s: &str) -> Result<Vec3, String> {
     }
 }
 
-fn load(
-    scene: &Path,
-    sky: Option<Vec3>,
-    sampling: TriangleSampling,
-    aspect: f32,
-) -> Result<(TracedScene, Duration)> {
-    if !scene.exists() {
-        bail!("{}: no such file", scene.display());
+/// Parses an integer in `min..=max`, saying what is expected otherwise (clap's own parser
+/// would answer a negative number with its "use --" hint).
+fn int_in(s: &str, min: u128, max: u128, what: &str) -> Result<u128, String> {
+    match s.trim().parse::<i128>() {
+        Ok(v) if v >= min as i128 && v <= max as i128 => Ok(v as u128),
+        Ok(v) if v >= min as i128 => Err(format!("must be a {what} at most {max}")),
+        _ => Err(format!("must be a {what}")),
     }
-    let options = LoadOptions {
-        sky,
-        triangle_sampling: sampling,
-        default_aspect: aspect,
+}
+
+fn positive_u32(s: &str) -> Result<u32, String> {
+    int_in(s, 1, u32::MAX.into(), "positive integer").map(|v| v as u32)
+}
+
+fn non_negative_u32(s: &str) -> Result<u32, String> {
+    int_in(s, 0, u32::MAX.into(), "non-negative integer").map(|v| v as u32)
+}
+
+fn non_negative_u64(s: &str) -> Result<u64, String> {
+    int_in(s, 0, u64::MAX.into(), "non-negative integer").map(|v| v as u64)
+}
+
+fn non_negative_usize(s: &str) -> Result<usize, String> {
+    int_in(s, 0, u32::MAX.into(), "non-negative integer").map(|v| v as usize)
+}
+
+fn positive_usize(s: &str) -> Result<usize, String> {
+    // More threads than this is a typo, not a machine.
+    int_in(s, 1, 4096, "positive integer").map(|v| v as usize)
+}
+
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 1e9 => Ok(v),
+        _ => Err("must be a positive number of seconds".to_owned()),
+    }
+}
+
+fn parse_fov(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v > 0.0 && v < 180.0 => Ok(v),
+        _ => Err("must be a number of degrees between 0 and 180 (exclusive)".to_owned()),
+    }
+}
+
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("'{s}': {e}"))?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(*x, *y, *z)),
+        _ => Err(format!("'{s}': expected three finite numbers x,y,z")),
+    }
+}
+
+fn parse_look_at(s: &str) -> Result<LookAt, String> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let (eye, target, up) = match parts.as_slice() {
+        [e, t] => (parse_vec3(e)?, parse_vec3(t)?, Vec3::Y),
+        [e, t, u] => (parse_vec3(e)?, parse_vec3(t)?, parse_vec3(u)?),
+        _ => return Err("expected EYE:TARGET or EYE:TARGET:UP, each x,y,z".to_owned()),
     };
-    let start = Instant::now();
-    let loaded = veach_scene::load(scene, &options)?;
-    let load_time = start.elapsed();
-    for w in &loaded.stats.warnings {
+    if eye == target {
+        return Err("the eye and the target are the same point".to_owned());
+    }
+    Ok(LookAt { eye, target, up })
+}
+
+fn triangle_sampling(arg: TriangleSamplingArg) -> TriangleSampling {
+    match arg {
+        TriangleSamplingArg::SolidAngle => TriangleSampling::SolidAngle,
+        TriangleSamplingArg::Area => TriangleSampling::Area,
+    }
+}
+
+/// Loads and prepares the scene (lighting, camera, size: [`veach::prepare`]), and prints the
+/// loader's warnings and, for a scene without lights, the lighting veach adds.
+fn load(args: &RenderArgs, strategy: Strategy) -> Result<Prepared> {
+    let options = RenderOptions {
+        width: args.width,
+        height: args.height,
+        spp: args.spp.unwrap_or(1),
+        seed: args.seed,
+        strategy,
+        camera: args.camera,
+        look_at: args.look_at,
+        yfov_deg: args.fov,
+        sky: args.sky,
+        triangle_sampling: triangle_sampling(args.triangle_sampling),
+        environment: args.env.as_ref().map(|file| EnvironmentOptions {
+            file: file.clone(),
+            rotation_degrees: args.env_rotation,
+            intensity: args.env_intensity,
+        }),
+        sampler: args.sampler,
+    };
+    let prepared = veach::prepare(&args.scene, &options)?;
+    for w in &prepared.traced.scene.stats.warnings {
         eprintln!("veach: warning: {w}");
     }
-    let traced = TracedScene::new(loaded).with_context(|| format!("{}", scene.display()))?;
-    Ok((traced, load_time))
+    if prepared.lighting == Lighting::Default {
+        eprintln!(
+            "veach: note: {} has no light; lit by veach's default sky ({}) and sun ({:.3} W/m² \
+             from over the camera's left shoulder); --sky R,G,B lights it with a sky instead",
+            args.scene.display(),
+            veach::DEFAULT_SKY_RADIANCE,
+            veach::DEFAULT_SUN_IRRADIANCE
+        );
+    }
+    Ok(prepared)
 }
 
 fn parse_sample(s: &str) -> Result<(u32, u32, u32), String> {
@@ -230,42 +384,33 @@ fn parse_sample(s: &str) -> Result<(u32, u32, u32), String> {
 fn render(args: RenderArgs) -> Result<()> {
     if let Some(t) = args.threads {
         rayon::ThreadPoolBuilder::new()
-            .num_threads(t.max(1))
+            .num_threads(t)
             .build_global()
             .context("cannot set the thread count")?;
     }
-    let sampling = match args.triangle_sampling {
-        TriangleSamplingArg::SolidAngle => TriangleSampling::SolidAngle,
-        TriangleSamplingArg::Area => TriangleSampling::Area,
-    };
-    let default_aspect = args.width as f32 / args.height.unwrap_or(240) as f32;
-    let (traced, load_time) = load(&args.scene, args.sky, sampling, default_aspect)?;
-    let cameras = &traced.scene.cameras;
-    let Some(cam) = cameras.get(args.camera) else {
-        bail!(
-            "{}: camera {} does not exist (the scene has {})",
-            args.scene.display(),
-            args.camera,
-            cameras.len()
-        );
-    };
-    let width = args.width.max(1);
-    let height = args.height.unwrap_or_else(|| match cam.aspect {
-        Some(a) => ((width as f32 / a).round() as u32).max(1),
-        None => 240,
-    });
-    let camera =
-        PinholeCamera::new(cam.position, cam.forward, cam.up, cam.yfov).with_context(|| {
-            format!(
-                "{}: camera {} is degenerate",
-                args.scene.display(),
-                args.camera
-            )
-        })?;
+    if let Some(h) = args.height {
+        veach::check_size(args.width, h)?;
+    }
     if args.light_samples == 0 && args.bsdf_samples == 0 {
         bail!("--light-samples and --bsdf-samples cannot both be 0");
     }
-    let strategy = if args.one_sample {
+    let strategy = if args.integrator == IntegratorArg::Path {
+        if args.one_sample {
+            bail!(
+                "--one-sample is a direct-lighting estimator; it cannot be combined with --integrator path"
+            );
+        }
+        Strategy::Path {
+            weight: args.mis,
+            light_samples: args.light_samples,
+            bsdf_samples: args.bsdf_samples,
+            max_depth: args.max_depth.0,
+            roulette: RussianRoulette {
+                start_depth: args.rr_depth,
+                ..RussianRoulette::default()
+            },
+        }
+    } else if args.one_sample {
         let c = args.light_samples as f32 / (args.light_samples + args.bsdf_samples) as f32;
         Strategy::OneSample {
             weight: args.mis,
@@ -278,6 +423,14 @@ fn render(args: RenderArgs) -> Result<()> {
             bsdf_samples: args.bsdf_samples,
         }
     };
+    let outputs = outputs(&args)?;
+    let prepared = load(&args, strategy)?;
+    let (traced, camera, width, height) = (
+        &prepared.traced,
+        &prepared.pinhole,
+        prepared.width,
+        prepared.height,
+    );
     if let Some((x, y, sample)) = args.debug_sample {
         if x >= width || y >= height {
             bail!("--debug-sample {x},{y}: outside the {width}x{height} image");
@@ -289,12 +442,13 @@ fn render(args: RenderArgs) -> Result<()> {
             time_limit: None,
             seed: args.seed,
             pass_spp: 1,
+            sampler: args.sampler,
             ..Default::default()
         };
-        let r = replay_strategy(&traced, &camera, strategy, &settings, (x, y, sample));
+        let r = replay_strategy(traced, camera, strategy, &settings, (x, y, sample));
         println!(
-            "pixel ({x}, {y}) sample {sample}, seed {}, strategy {strategy:?}",
-            args.seed
+            "pixel ({x}, {y}) sample {sample}, seed {}, sampler {}, strategy {strategy:?}",
+            args.seed, args.sampler
         );
         println!("camera ray: origin {} dir {}", r.origin, r.dir);
         match &r.hit {
@@ -308,11 +462,11 @@ fn render(args: RenderArgs) -> Result<()> {
         println!("direct: {}", r.direct.radiance);
         println!(
             "  light technique: weighted {} unweighted {}",
-            r.direct.weighted[LIGHT], r.direct.unweighted[LIGHT]
+            r.direct.weighted.light, r.direct.unweighted.light
         );
         println!(
             "  bsdf technique:  weighted {} unweighted {}",
-            r.direct.weighted[BSDF], r.direct.unweighted[BSDF]
+            r.direct.weighted.bsdf, r.direct.unweighted.bsdf
         );
         let total = r.emitted + r.direct.radiance;
         println!(
@@ -325,34 +479,6 @@ fn render(args: RenderArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let outputs: Vec<PathBuf> = args.output.iter().chain(args.png.iter()).cloned().collect();
-    let exr_path = match (&args.output, &args.png) {
-        (None, None) => Some(PathBuf::from(format!(
-            "{}{}.exr",
-            args.scene
-                .file_stem()
-                .map(|s| s.to_string_lossy())
-                .unwrap_or_default(),
-            args.part
-                .map(|p| format!(".part{}of{}", p.index, p.count))
-                .unwrap_or_default()
-        ))),
-        (o, _) => o.clone(),
-    };
-    for p in outputs.iter().chain(exr_path.iter()) {
-        let dir = p
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        if !dir.is_dir() {
-            bail!(
-                "{}: cannot write: folder {} does not exist",
-                p.display(),
-                dir.display()
-            );
-        }
-    }
-
     static CANCEL: AtomicBool = AtomicBool::new(false);
     let _ = ctrlc::set_handler(|| {
         if CANCEL.swap(true, Ordering::SeqCst) {
@@ -366,14 +492,15 @@ fn render(args: RenderArgs) -> Result<()> {
     let settings = RenderSettings {
         width,
         height,
-        spp: if args.time.is_some() && args.spp == 64 {
-            u32::MAX
-        } else {
-            args.spp.max(1)
+        spp: match (args.spp, args.time) {
+            (Some(n), _) => n,
+            (None, Some(_)) => u32::MAX,
+            (None, None) => 64,
         },
         time_limit: args.time.map(Duration::from_secs_f64),
         seed: args.seed,
         pass_spp: 1,
+        sampler: args.sampler,
         part: args.part.unwrap_or(Part::WHOLE),
         layers: film_layers(&args.aov),
     };
@@ -381,14 +508,10 @@ fn render(args: RenderArgs) -> Result<()> {
         .with_context(|| format!("{}: cannot read", args.scene.display()))?;
     let mut info = image_io::RenderInfo {
         scene_hash: image_io::file_hash(&scene_bytes),
+        sampler: args.sampler.to_string(),
         settings: format!(
-            "camera {} {camera:?}; sky {:?}; triangle sampling {}",
-            args.camera,
-            args.sky,
-            match sampling {
-                TriangleSampling::SolidAngle => "solid-angle",
-                TriangleSampling::Area => "area",
-            }
+            "camera {}; sky {:?}; env {:?}; triangle sampling {:?}",
+            args.camera, args.sky, args.env, args.triangle_sampling
         ),
         ..image_io::RenderInfo::new(
             args.scene.display().to_string(),
@@ -411,7 +534,7 @@ fn render(args: RenderArgs) -> Result<()> {
         bar
     };
     let start = Instant::now();
-    let film = render_strategy(&traced, &camera, strategy, &settings, Some(&CANCEL), &|p| {
+    let film = render_strategy(traced, camera, strategy, &settings, Some(&CANCEL), &|p| {
         bar.set_position(p.samples_done);
         let secs = p.elapsed.as_secs_f64().max(1e-9);
         bar.set_message(format!(
@@ -434,16 +557,35 @@ fn render(args: RenderArgs) -> Result<()> {
                 part.count
             );
         }
-        if let Some(p) = &exr_path {
+        for (p, format) in &outputs {
+            if *format != ImageFormat::Exr {
+                bail!(
+                    "{}: a partial render (--part) is written as EXR only",
+                    p.display()
+                );
+            }
             veach::partial::write_partial(p, &film, &info, part)?;
         }
     } else {
         info.spp = film.spp;
-        if let Some(p) = &exr_path {
-            image_io::write_film_exr(p, &film, &info)?;
-        }
-        if let Some(p) = &args.png {
-            image_io::write_png(p, w, h, &film.mean(), args.exposure)?;
+        let mean = film.mean();
+        let display = Display {
+            tonemap: args.tonemap,
+            exposure: args.exposure,
+        };
+        for (p, format) in &outputs {
+            match format {
+                ImageFormat::Exr => image_io::write_film_exr(p, &film, &info)?,
+                ImageFormat::Png => {
+                    let stops = veach::tonemap::write_png(p, w, h, &mean, &display)?;
+                    if display.exposure == Exposure::Auto {
+                        eprintln!(
+                            "veach: {}: --exposure auto chose {stops:+.2} stops",
+                            p.display()
+                        );
+                    }
+                }
+            }
         }
     }
     let samples = film.spp as f64 * (w * h) as f64;
@@ -454,34 +596,215 @@ fn render(args: RenderArgs) -> Result<()> {
                 bsdf_samples,
                 ..
             } => (light_samples + bsdf_samples) as f64,
+            Strategy::Path {
+                light_samples,
+                bsdf_samples,
+                ..
+            } => (light_samples + bsdf_samples) as f64,
             Strategy::OneSample { .. } => 1.0,
         };
     eprintln!(
-        "veach: {}{} {}x{} {} spp in {:.2} s (load {:.2} s, bvh {:.3} s): {:.2} M samples/s, ≤ {:.2} M rays/s, {} non-finite samples discarded{}",
+        "veach: {} {}x{} {} spp in {:.2} s (load {:.2} s, bvh {:.3} s): {:.2} M samples/s, ≤ {:.2} M rays/s, {} non-finite samples discarded",
         args.scene.display(),
-        args.part
-            .map(|p| format!(
-                " part {}/{} (samples {:?})",
-                p.index,
-                p.count,
-                film.samples()
-            ))
-            .unwrap_or_default(),
         w,
         h,
         film.spp,
         seconds,
-        load_time.as_secs_f64(),
+        prepared.load_time.as_secs_f64(),
         traced.build_time.as_secs_f64(),
         samples / seconds / 1e6,
         samples * rays_per_sample / seconds / 1e6,
-        film.nonfinite(),
-        out_of_range_note(film.out_of_range())
+        film.nonfinite()
     );
     Ok(())
 }
 
-/// The summary's note on samples beyond the film's fixed-point range (none, normally).
+/// The output files and their formats (from the extensions), checked before rendering: a known
+/// extension, an existing folder. Without `-o` and `--png`: SCENE's stem with `.exr` and `.png`.
+fn outputs(args: &RenderArgs) -> Result<Vec<(PathBuf, ImageFormat)>> {
+    let mut paths = args.output.clone();
+    if let Some(p) = &args.png {
+        if ImageFormat::from_path(p).ok() != Some(ImageFormat::Png) {
+            bail!(
+                "--png {}: the file name must end in .png (the format follows the extension: \
+                 -o {} writes what its name says)",
+                p.display(),
+                p.display()
+            );
+        }
+        paths.push(p.clone());
+    }
+    if paths.is_empty() {
+        let stem = args
+            .scene
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "veach".to_owned());
+        paths.push(PathBuf::from(format!("{stem}.exr")));
+        paths.push(PathBuf::from(format!("{stem}.png")));
+    }
+    let mut out = Vec::new();
+    for p in paths {
+        let format = ImageFormat::from_path(&p)?;
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            bail!(
+                "{}: cannot write: folder {} does not exist",
+                p.display(),
+                dir.display()
+            );
+        }
+        out.push((p, format));
+    }
+    Ok(out)
+}
+
+/// `x` with `digits` significant digits: fixed notation between 10⁻³ and 10⁶, else scientific;
+/// zero (of either sign) is `0`.
+fn significant(x: f64, digits: usize) -> String {
+    if x == 0.0 {
+        return "0".to_owned();
+    }
+    let prec = digits.max(1) - 1;
+    let sci = format!("{x:.prec$e}");
+    // The decimal exponent after rounding to `digits` digits (exact, unlike floor(log10 |x|)).
+    let exp: i64 = sci
+        .rsplit_once('e')
+        .and_then(|(_, e)| e.parse().ok())
+        .unwrap_or(0);
+    if x.is_finite() && (-3..6).contains(&exp) {
+        let decimals = (prec as i64 - exp).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        sci
+    }
+}
+
+fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// What `veach info` prints about a scene: what it holds, how it is lit, its cameras (camera 0
+/// as `render` frames it at the default 4:3), its bounds and what loading found. Each warning
+/// is listed once.
+fn describe(scene: &Scene, lighting: Lighting) -> Result<String> {
+    let mut s = String::new();
+    s += &format!(
+        "triangles: {} ({} emissive), spheres: {}\n",
+        scene.triangles.len(),
+        scene.emissive_triangle_count(),
+        scene.spheres.len()
+    );
+    let kinds = [
+        ("triangle", "triangle"),
+        ("sphere", "sphere"),
+        ("point", "point"),
+        ("spot", "spot"),
+        ("directional", "directional"),
+        ("environment", "environment"),
+    ];
+    let mut counts = [0usize; 6];
+    for l in &scene.lights {
+        counts[match l {
+            Light::Triangle(_) => 0,
+            Light::Sphere(_) => 1,
+            Light::Point(_) => 2,
+            Light::Spot(_) => 3,
+            Light::Directional(_) => 4,
+            Light::Environment(_) | Light::EnvironmentMap(_) => 5,
+        }] += 1;
+    }
+    let by_kind: Vec<String> = kinds
+        .iter()
+        .zip(counts)
+        .filter(|(_, n)| *n > 0)
+        .map(|((k, _), n)| format!("{n} {k}"))
+        .collect();
+    // The sum of an empty f32 iterator is -0.0; adding 0.0 makes it +0.
+    let power: f64 = scene
+        .lights
+        .iter()
+        .filter(|l| !matches!(l, Light::Environment(_) | Light::Directional(_)))
+        .map(|l| f64::from(l.power()))
+        .sum::<f64>()
+        + 0.0;
+    if scene.lights.is_empty() {
+        s += "lights: none\n";
+    } else {
+        s += &format!(
+            "lights: {} ({}); power of the finite ones: {} W\n",
+            scene.lights.len(),
+            by_kind.join(", "),
+            significant(power, 5)
+        );
+    }
+    s += &format!("lighting: {lighting}\n");
+    s += &format!(
+        "materials: {}, textures: {}, cameras: {}\n",
+        scene.materials.len(),
+        scene.textures.len(),
+        scene.cameras.len()
+    );
+    let v = |v: Vec3| {
+        format!(
+            "[{}, {}, {}]",
+            significant(v.x.into(), 4),
+            significant(v.y.into(), 4),
+            significant(v.z.into(), 4)
+        )
+    };
+    for (i, c) in scene.cameras.iter().enumerate() {
+        let c = if c.is_auto_framed() {
+            veach::choose_camera(scene, i, None, None, 4.0 / 3.0)?
+        } else {
+            c.clone()
+        };
+        let what = if c.is_auto_framed() {
+            " (automatic three-quarter view of the bounds, at 4:3)".to_owned()
+        } else {
+            String::new()
+        };
+        s += &format!(
+            "camera {i}: {}{what}: eye {} forward {} up {} yfov {}°{}\n",
+            c.name,
+            v(c.position),
+            v(c.forward),
+            v(c.up),
+            significant(c.yfov.to_degrees().into(), 4),
+            c.aspect
+                .map(|a| format!(" aspect {}", significant(a.into(), 4)))
+                .unwrap_or_default()
+        );
+        if i == 0 && lighting == Lighting::Default {
+            s += &format!(
+                "  default sun for camera 0: toward the light {}\n",
+                v(veach::default_sun_direction(&c))
+            );
+        }
+    }
+    let (lo, hi) = scene.bounds;
+    s += &format!("bounds: {} .. {}\n", v(lo), v(hi));
+    let st = &scene.stats;
+    s += &format!(
+        "load: {} ms, {} dropped as degenerate, {} skipped, {}",
+        significant(st.load_time.as_secs_f64() * 1e3, 3),
+        plural(st.degenerate_triangles, "primitive", "primitives"),
+        plural(st.skipped_primitives, "primitive", "primitives"),
+        plural(st.warnings.len(), "warning", "warnings")
+    );
+    let mut seen = std::collections::HashSet::new();
+    for w in &st.warnings {
+        if seen.insert(w) {
+            s += "\n  warning: ";
+            s += w;
+        }
+    }
+    Ok(s)
+}
+
 fn out_of_range_note(n: u64) -> String {
     if n == 0 {
         String::new()
@@ -517,10 +840,22 @@ fn merge(parts: Vec<PathBuf>, output: PathBuf, png: Option<PathBuf>, exposure: f
 }
 
 fn info(scene: PathBuf, sky: Option<Vec3>) -> Result<()> {
-    let (traced, load_time) = load(&scene, sky, TriangleSampling::SolidAngle, 4.0 / 3.0)?;
-    println!("{}", traced.scene.summary());
+    let options = LoadOptions {
+        sky,
+        triangle_sampling: TriangleSampling::SolidAngle,
+        default_aspect: 4.0 / 3.0,
+        environment: None,
+    };
+    let start = Instant::now();
+    let (loaded, lighting) = veach::load_lit(&scene, &options)?;
+    let load_time = start.elapsed();
+    println!("{}", describe(&loaded, lighting)?);
+    let start = Instant::now();
+    let bvh = veach::accel::Bvh::build(&loaded.triangles);
+    let build_time = start.elapsed();
+    drop(bvh);
     println!("load time: {:.3} s", load_time.as_secs_f64());
-    println!("bvh build time: {:.3} s", traced.build_time.as_secs_f64());
+    println!("bvh build time: {:.3} s", build_time.as_secs_f64());
     Ok(())
 }
 
@@ -529,14 +864,15 @@ fn compare(a: PathBuf, b: PathBuf, json: bool) -> Result<()> {
     let ib = image_io::read_exr(&b)?;
     let c = image_io::compare(&ia, &ib)
         .with_context(|| format!("{} vs {}", a.display(), b.display()))?;
+    // Seven significant digits (f32 images: more would be noise), in scientific notation.
     if json {
         println!(
-            "{{\"mse\": {:e}, \"rel_mse\": {:e}, \"mean_abs_rel\": {:e}, \"max_abs_diff\": {:e}}}",
+            "{{\"mse\": {:.6e}, \"rel_mse\": {:.6e}, \"mean_abs_rel\": {:.6e}, \"max_abs_diff\": {:.6e}}}",
             c.mse, c.rel_mse, c.mean_abs_rel, c.max_abs_diff
         );
     } else {
         println!(
-            "mse: {:e}\nrel_mse: {:e}\nmean_abs_rel: {:e}\nmax_abs_diff: {:e}",
+            "mse: {:.6e}\nrel_mse: {:.6e}\nmean_abs_rel: {:.6e}\nmax_abs_diff: {:.6e}",
             c.mse, c.rel_mse, c.mean_abs_rel, c.max_abs_diff
         );
     }
@@ -546,7 +882,7 @@ fn compare(a: PathBuf, b: PathBuf, json: bool) -> Result<()> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Render(args) => render(args),
+        Command::Render(args) => render(*args),
         Command::Info { scene, sky } => info(scene, sky),
         Command::Merge {
             parts,

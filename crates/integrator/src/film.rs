@@ -24,9 +24,9 @@ use std::ops::Range;
 pub enum Layer {
     /// The image: `emission + direct` per sample.
     Image,
-    /// The light technique's weighted contribution w_L f/p_L ([`crate::LIGHT`]).
+    /// The light technique's weighted contribution w_L f/p_L (`Technique::Light`).
     Light,
-    /// The BSDF technique's weighted contribution w_B f/p_B ([`crate::BSDF`]).
+    /// The BSDF technique's weighted contribution w_B f/p_B (`Technique::Bsdf`).
     Bsdf,
     /// The light technique's unweighted estimate f/p_L.
     LightUnweighted,
@@ -150,7 +150,7 @@ pub struct FilmSample {
     /// The direct-lighting estimate at the hit (zero on a miss); the sample's value is
     /// `emission + direct`.
     pub direct: Vec3,
-    /// Each technique's weighted share of `direct` ([`crate::LIGHT`], [`crate::BSDF`]).
+    /// Each technique's weighted share of `direct` (light first, then BSDF).
     pub weighted: [Vec3; 2],
     /// Each technique's unweighted estimate.
     pub unweighted: [Vec3; 2],
@@ -483,12 +483,12 @@ impl Film {
     ///
     /// # Panics
     /// If the film did not accumulate the technique layers ([`FilmLayers::techniques`]).
-    pub fn technique(&self, technique: usize, weighted: bool) -> Vec<Vec3> {
+    pub fn technique(&self, technique: crate::Technique, weighted: bool) -> Vec<Vec3> {
         let layer = match (technique, weighted) {
-            (crate::LIGHT, true) => Layer::Light,
-            (crate::LIGHT, false) => Layer::LightUnweighted,
-            (_, true) => Layer::Bsdf,
-            (_, false) => Layer::BsdfUnweighted,
+            (crate::Technique::Light, true) => Layer::Light,
+            (crate::Technique::Light, false) => Layer::LightUnweighted,
+            (crate::Technique::Bsdf, true) => Layer::Bsdf,
+            (crate::Technique::Bsdf, false) => Layer::BsdfUnweighted,
         };
         self.layer(layer)
             .expect("the render did not accumulate the technique layers (FilmLayers::techniques)")

@@ -1,50 +1,66 @@
 //! The tile renderer: rayon over tiles, one random stream per (pixel, sample).
 
 use crate::camera::PinholeCamera;
-use crate::estimator::{DirectEstimate, DirectLighting, OneSampleMis, ShadingContext};
+use crate::estimator::{DirectEstimate, DirectLighting, OneSampleMis};
 use crate::film::{Film, FilmLayers, FilmSample};
+use crate::path::{PathTracer, RussianRoulette};
 use crate::scene::{DirectScene, SurfaceHit};
+use crate::shading::ShadingContext;
 use crate::weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};
 use glam::Vec3;
 use rayon::prelude::*;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
-use veach_sampling::Pcg32;
+use veach_sampling::{
+    Draw, IndependentSampler, PixelSampler, SampleKey, Sampler, SamplerKind, SobolSampler, dims,
+};
 
 /// Something that estimates direct lighting at a shading point: [`DirectLighting`] or
 /// [`OneSampleMis`], each monomorphised over its weight.
 pub trait DirectEstimator: Sync {
-    /// One estimate at `sc`, drawing random numbers from `rng`.
-    fn estimate<S: DirectScene>(
+    /// One estimate at `sc`, drawing its sample points from `sampler`.
+    fn estimate<S: DirectScene, R: Sampler>(
         &self,
         scene: &S,
         sc: &ShadingContext,
-        rng: &mut Pcg32,
+        sampler: &mut R,
     ) -> DirectEstimate;
 }
 
 impl<W: MisWeight> DirectEstimator for DirectLighting<W> {
     #[inline]
-    fn estimate<S: DirectScene>(
+    fn estimate<S: DirectScene, R: Sampler>(
         &self,
         scene: &S,
         sc: &ShadingContext,
-        rng: &mut Pcg32,
+        sampler: &mut R,
     ) -> DirectEstimate {
-        DirectLighting::estimate(self, scene, sc, rng)
+        DirectLighting::estimate(self, scene, sc, sampler)
+    }
+}
+
+impl<W: MisWeight> DirectEstimator for PathTracer<W> {
+    #[inline]
+    fn estimate<S: DirectScene, R: Sampler>(
+        &self,
+        scene: &S,
+        sc: &ShadingContext,
+        sampler: &mut R,
+    ) -> DirectEstimate {
+        PathTracer::estimate(self, scene, sc, sampler)
     }
 }
 
 impl<W: MisWeight> DirectEstimator for OneSampleMis<W> {
     #[inline]
-    fn estimate<S: DirectScene>(
+    fn estimate<S: DirectScene, R: Sampler>(
         &self,
         scene: &S,
         sc: &ShadingContext,
-        rng: &mut Pcg32,
+        sampler: &mut R,
     ) -> DirectEstimate {
-        OneSampleMis::estimate(self, scene, sc, rng)
+        OneSampleMis::estimate(self, scene, sc, sampler)
     }
 }
 
@@ -93,6 +109,9 @@ pub struct RenderSettings {
     /// Samples per pixel in one pass (progress, time limit and cancellation are checked between
     /// passes). The image does not depend on it.
     pub pass_spp: u32,
+    /// Where the sample points come from. Tests whose statistics assume independent samples
+    /// (a variance estimated from the spread within a pixel) pin [`SamplerKind::Independent`].
+    pub sampler: SamplerKind,
     /// Which part of the `spp` samples to render ([`Part::WHOLE`] for all).
     pub part: Part,
     /// Which layers the film accumulates besides the image (the default: the variance).
@@ -108,6 +127,7 @@ impl Default for RenderSettings {
             time_limit: None,
             seed: 0,
             pass_spp: 4,
+            sampler: SamplerKind::default(),
             part: Part::WHOLE,
             layers: FilmLayers {
                 variance: true,
@@ -139,6 +159,19 @@ pub enum Strategy {
         light_samples: u32,
         /// n_B.
         bsdf_samples: u32,
+    },
+    /// [`PathTracer`] with `light_samples` + `bsdf_samples` per vertex.
+    Path {
+        /// The MIS weight at every vertex.
+        weight: WeightKind,
+        /// n_L per vertex.
+        light_samples: u32,
+        /// n_B per vertex.
+        bsdf_samples: u32,
+        /// Most bounces (1: direct lighting only); `None` unbounded.
+        max_depth: Option<u32>,
+        /// Russian roulette.
+        roulette: RussianRoulette,
     },
     /// [`OneSampleMis`], light technique chosen with probability `light_probability`.
     OneSample {
@@ -186,8 +219,8 @@ impl SampleReplay {
         FilmSample {
             emission: self.emitted,
             direct: self.direct.radiance,
-            weighted: self.direct.weighted,
-            unweighted: self.direct.unweighted,
+            weighted: [self.direct.weighted.light, self.direct.weighted.bsdf],
+            unweighted: [self.direct.unweighted.light, self.direct.unweighted.bsdf],
             albedo: self.albedo,
             normal: self.normal,
             hit: self.hit.is_some(),
@@ -197,7 +230,7 @@ impl SampleReplay {
 
 /// One pixel sample: camera ray, emitted radiance seen directly, direct lighting at the hit.
 #[inline]
-fn pixel_sample<S: DirectScene, E: DirectEstimator>(
+fn pixel_sample<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
     scene: &S,
     camera: &PinholeCamera,
     estimator: &E,
@@ -206,9 +239,15 @@ fn pixel_sample<S: DirectScene, E: DirectEstimator>(
     y: u32,
     s: u32,
 ) -> SampleReplay {
-    let pixel = y as u64 * settings.width as u64 + x as u64;
-    let mut rng = Pcg32::for_sample(settings.seed, pixel, s as u64);
-    let jitter = rng.next_2d();
+    let mut sampler = P::for_sample(&SampleKey {
+        seed: settings.seed,
+        x,
+        y,
+        width: settings.width,
+        height: settings.height,
+        index: s,
+    });
+    let jitter = sampler.sample_2d(Draw::once(dims::CAMERA));
     let dir = camera.direction(
         x as f32 + jitter.x,
         y as f32 + jitter.y,
@@ -239,12 +278,12 @@ fn pixel_sample<S: DirectScene, E: DirectEstimator>(
     let material = scene.surface(&hit);
     let sc = ShadingContext::new(&hit, -dir, material.bsdf, material.ns);
     (out.albedo, out.normal) = (material.bsdf.albedo_hint(), sc.frame.n);
-    out.direct = estimator.estimate(scene, &sc, &mut rng);
+    out.direct = estimator.estimate(scene, &sc, &mut sampler);
     out
 }
 
 /// Recomputes pixel sample `sample` of pixel (`x`, `y`) exactly as [`render`] computes it
-/// (same random stream), for debugging a bad pixel in isolation — under a debugger, or by
+/// (same sample points), for debugging a bad pixel in isolation — under a debugger, or by
 /// printing the replay — as pbrt-v4's `--debugstart` does.
 pub fn replay_sample<S: DirectScene, E: DirectEstimator>(
     scene: &S,
@@ -255,19 +294,46 @@ pub fn replay_sample<S: DirectScene, E: DirectEstimator>(
     y: u32,
     sample: u32,
 ) -> SampleReplay {
-    pixel_sample(scene, camera, estimator, settings, x, y, sample)
+    match settings.sampler {
+        SamplerKind::Independent => pixel_sample::<IndependentSampler, _, _>(
+            scene, camera, estimator, settings, x, y, sample,
+        ),
+        SamplerKind::Sobol => {
+            pixel_sample::<SobolSampler, _, _>(scene, camera, estimator, settings, x, y, sample)
+        }
+    }
 }
 
 /// Renders `scene` through `camera` with `estimator`. The image is a pure function of the
 /// scene, camera, estimator and settings (seed, size, spp): every (pixel, sample) has its own
-/// random stream ([`Pcg32::for_sample`]) and the film's sums are exact integers, so any thread
-/// count, tile order, pass size or split into parts ([`RenderSettings::part`], merged with
-/// [`Film::merge`]) gives bitwise the same film.
+/// sampler ([`PixelSampler::for_sample`]) and the film's sums are exact integers, so any
+/// thread count, tile order, pass size or split into parts ([`RenderSettings::part`], merged
+/// with [`Film::merge`]) gives bitwise the same film.
 ///
 /// Renders the samples `settings.part.samples(settings.spp)` of every pixel. Stops early
 /// after a whole pass if `settings.time_limit` has passed or `cancel` is set; the film's
 /// `first_sample` and `spp` say which samples every pixel received.
 pub fn render<S: DirectScene, E: DirectEstimator>(
+    scene: &S,
+    camera: &PinholeCamera,
+    estimator: &E,
+    settings: &RenderSettings,
+    cancel: Option<&AtomicBool>,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Film {
+    match settings.sampler {
+        SamplerKind::Independent => render_with::<IndependentSampler, _, _>(
+            scene, camera, estimator, settings, cancel, progress,
+        ),
+        SamplerKind::Sobol => {
+            render_with::<SobolSampler, _, _>(scene, camera, estimator, settings, cancel, progress)
+        }
+    }
+}
+
+/// [`render`] with the sampler type `P` given statically (`settings.sampler` is ignored): for
+/// renderers and tests that bring a [`PixelSampler`] of their own.
+pub fn render_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
     scene: &S,
     camera: &PinholeCamera,
     estimator: &E,
@@ -307,7 +373,7 @@ pub fn render<S: DirectScene, E: DirectEstimator>(
                 for i in 0..tile.w {
                     let index = (j * tile.w + i) as usize;
                     for s in next..s1 {
-                        let r = pixel_sample(
+                        let r = pixel_sample::<P, _, _>(
                             scene,
                             camera,
                             estimator,
@@ -354,7 +420,7 @@ pub trait WithEstimator {
 
 impl Strategy {
     /// Calls `f.run` with the estimator this strategy names, dispatching by `match` on the
-    /// technique model and the weight (ten monomorphised instances in all).
+    /// technique model and the weight (fifteen monomorphised instances in all).
     pub fn dispatch<F: WithEstimator>(self, f: F) -> F::Output {
         fn with_weight<F: WithEstimator, W: MisWeight>(
             strategy: Strategy,
@@ -371,6 +437,19 @@ impl Strategy {
                     light_samples,
                     bsdf_samples,
                 }),
+                Strategy::Path {
+                    light_samples,
+                    bsdf_samples,
+                    max_depth,
+                    roulette,
+                    ..
+                } => f.run(&PathTracer {
+                    weight,
+                    light_samples,
+                    bsdf_samples,
+                    max_depth,
+                    roulette,
+                }),
                 Strategy::OneSample {
                     light_probability, ..
                 } => f.run(&OneSampleMis {
@@ -379,7 +458,9 @@ impl Strategy {
                 }),
             }
         }
-        let (Strategy::Multi { weight, .. } | Strategy::OneSample { weight, .. }) = self;
+        let (Strategy::Multi { weight, .. }
+        | Strategy::Path { weight, .. }
+        | Strategy::OneSample { weight, .. }) = self;
         match weight {
             WeightKind::Mean => with_weight(self, ArithmeticMean, f),
             WeightKind::Balance => with_weight(self, Balance, f),

@@ -5,14 +5,16 @@
 
 mod common;
 
-use common::{TestScene, lum, z_threshold};
+use common::{TestScene, lum};
 use glam::{DVec3, Vec3};
 use veach_bsdf::Lambert;
 use veach_integrator::{PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy};
 use veach_lights::{PointLight, TriangleSampling};
+use veach_sampling::SamplerKind;
+use veach_sampling::stats::{z_threshold, z_two_sided};
 
 const RHO: f32 = 0.5;
-const COMPARISONS: usize = 9 + 2 * 9 + 8 + 2;
+const COMPARISONS: usize = 9 + 2 * 9 + 8 + 8 + 2;
 /// Relative rounding budget of an f32 running mean over ≤ 1e5 samples.
 const F32_ROUNDING: f64 = 1e-5;
 
@@ -81,6 +83,7 @@ fn plane_scene() -> TestScene {
 fn measure(scene: &TestScene, eye: Vec3, strategy: Strategy, spp: u32, seed: u64) -> (f64, f64) {
     let camera = PinholeCamera::look_at(eye, Vec3::ZERO, Vec3::Z, 1e-5).unwrap();
     let settings = RenderSettings {
+        sampler: SamplerKind::Independent,
         width: 1,
         height: 1,
         spp,
@@ -99,7 +102,7 @@ fn check_all(name: &str, scene: &TestScene, eye: Vec3, exact: f64, with_bsdf_onl
         let (mean, se) = measure(scene, eye, strategy, 40_000, 100 + i as u64);
         // Deviation in standard errors, after allowing f32 rounding (a few ulps of the
         // accumulated mean; matters only for the near-zero-variance delta-light cases).
-        let dev = ((mean - exact).abs() - F32_ROUNDING * exact).max(0.0) / se;
+        let dev = z_two_sided(mean - exact, se, F32_ROUNDING * exact);
         println!("{name} / {label}: {mean:.6} ± {se:.6} (exact {exact:.6}, {dev:.2} s.e.)");
         assert!(
             dev < z,
@@ -199,7 +202,7 @@ fn delta_light_mean_does_not_grow_with_light_samples() {
         8_000,
         8,
     );
-    let z = (one.0 - ten.0).abs() / (one.1 * one.1 + ten.1 * ten.1).sqrt();
+    let z = z_two_sided(one.0 - ten.0, (one.1 * one.1 + ten.1 * ten.1).sqrt(), 0.0);
     println!(
         "light samples 1: {:.6} ± {:.6}, 10: {:.6} ± {:.6}",
         one.0, one.1, ten.0, ten.1
@@ -211,5 +214,39 @@ fn delta_light_mean_does_not_grow_with_light_samples() {
     assert!(
         (ten.0 / one.0 - 1.0).abs() < 0.05,
         "a delta light changed brightness with n_L"
+    );
+}
+
+#[test]
+fn point_light_beside_a_sphere_light_exact_sum() {
+    // Two lights, so the light-selection pmf of each is < 1: the point light's contribution
+    // f I cos / d² must be divided by its pmf, and the sphere's by its own. The reference is
+    // the sum of the two closed forms, E = I cos θ / d² + π L sin²α cos θc (a sphere wholly
+    // above the horizon irradiates like a point at its centre, times π L sin²α). BSDF sampling
+    // cannot find the point light: BSDF-only is left out.
+    let pos = Vec3::new(0.3, 0.0, 1.0);
+    let intensity = 2.0f32;
+    let (c, r, le) = (Vec3::new(-1.0, 0.5, 1.5), 0.3f32, 4.0f32);
+    let mut scene = plane_scene();
+    scene.add_light(PointLight::new(pos, Vec3::splat(intensity), None).into());
+    scene.add_sphere_light(c, r, Vec3::splat(le));
+    let scene = scene.finish();
+    let pmf_point = scene.sampler.pmf(0);
+    assert!(
+        (0.05..0.95).contains(&pmf_point),
+        "both lights must be chosen with probability < 1 (pmf {pmf_point})"
+    );
+    let d = pos.as_dvec3().length();
+    let e_point = intensity as f64 * (pos.z as f64 / d) / (d * d);
+    let dc = c.as_dvec3().length();
+    let sin2 = (r as f64 / dc).powi(2);
+    let e_sphere = std::f64::consts::PI * le as f64 * sin2 * (c.z as f64 / dc);
+    let exact = RHO as f64 / std::f64::consts::PI * (e_point + e_sphere);
+    check_all(
+        "point + sphere",
+        &scene,
+        Vec3::new(2.0, 2.0, 2.0),
+        exact,
+        false,
     );
 }

@@ -5,11 +5,13 @@
 
 mod common;
 
-use common::{TestScene, lum, z_threshold};
+use common::{TestScene, lum};
 use glam::Vec3;
 use veach_bsdf::{Lambert, Ward};
 use veach_integrator::*;
 use veach_lights::PointLight;
+use veach_sampling::SamplerKind;
+use veach_sampling::stats::{z_threshold, z_two_sided};
 
 const W: u32 = 24;
 const H: u32 = 16;
@@ -64,6 +66,7 @@ fn camera() -> PinholeCamera {
 
 fn film<E: DirectEstimator>(scene: &TestScene, e: &E, spp: u32, seed: u64) -> Film {
     let settings = RenderSettings {
+        sampler: SamplerKind::Independent,
         width: W,
         height: H,
         spp,
@@ -98,14 +101,8 @@ fn worst_z(test: &Film, reference: &Film) -> (f64, usize) {
     let (t, r) = (blocks(test), blocks(reference));
     let mut worst = (0.0, 0);
     for (i, ((mt, st), (mr, sr))) in t.iter().zip(&r).enumerate() {
-        let se = (st * st + sr * sr).sqrt();
-        let z = if se > 0.0 {
-            (mt - mr).abs() / se
-        } else if (mt - mr).abs() < 1e-6 {
-            0.0
-        } else {
-            f64::INFINITY
-        };
+        // A rounding allowance of 1e-6 (matters only for blocks without variance).
+        let z = z_two_sided(mt - mr, (st * st + sr * sr).sqrt(), 1e-6);
         if z > worst.0 {
             worst = (z, i);
         }
@@ -117,8 +114,8 @@ fn worst_z(test: &Film, reference: &Film) -> (f64, usize) {
 #[derive(Clone, Copy)]
 struct Inflated;
 impl MisWeight for Inflated {
-    fn weight(&self, i: usize, q: &[f32], n: &[f32]) -> f32 {
-        1.2 * Balance.weight(i, q, n)
+    fn weight(&self, t: Technique, d: &Densities, n: &PerTechnique<f32>) -> f32 {
+        1.2 * Balance.weight(t, d, n)
     }
 }
 
@@ -266,6 +263,7 @@ fn image_is_bitwise_identical_for_any_thread_count_and_pass_size() {
             .unwrap();
         pool.install(|| {
             let settings = RenderSettings {
+                sampler: SamplerKind::Independent,
                 width: W,
                 height: H,
                 spp: 16,
@@ -296,6 +294,7 @@ fn image_is_bitwise_identical_for_any_thread_count_and_pass_size() {
 fn replaying_a_sample_reproduces_the_render_bitwise() {
     let s = scene(true);
     let settings = RenderSettings {
+        sampler: SamplerKind::Independent,
         width: W,
         height: H,
         spp: 1,

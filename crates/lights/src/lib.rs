@@ -58,9 +58,11 @@
 //! shading point, cos θ_y taken in absolute value; d: the distance to y.)
 //! | [`PointLight`], [`SpotLight`], [`DirectionalLight`] | deterministic | delta |
 //! | [`ConstantEnvironment`] | uniform sphere | `1/(4π)` |
+//! | [`EnvironmentMap`] | piecewise-constant over lat-long texels ∝ luminance × solid angle | `p(u, v) / (2π² sin θ)` |
 
 mod directional;
 mod environment;
+mod environment_map;
 mod point;
 mod sampler;
 mod sphere;
@@ -69,6 +71,7 @@ mod triangle;
 
 pub use directional::DirectionalLight;
 pub use environment::ConstantEnvironment;
+pub use environment_map::{EnvironmentMap, EnvironmentMapError};
 pub use point::PointLight;
 pub use sampler::LightSampler;
 pub use sphere::{SPHERE_INSIDE_TOLERANCE, SphereLight};
@@ -79,6 +82,8 @@ pub use triangle::{
 
 use glam::{Vec2, Vec3};
 pub use veach_sampling::PdfSolidAngle;
+/// Relative luminance of linear Rec. 709 RGB (the one definition, in `veach-sampling`).
+pub use veach_sampling::luminance;
 
 /// The point being lit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -150,12 +155,6 @@ pub struct LightSample {
     pub pdf: LightPdf,
 }
 
-/// Relative luminance of linear Rec. 709 RGB: `0.2126 R + 0.7152 G + 0.0722 B` (ITU-R BT.709).
-#[inline]
-pub fn luminance(c: Vec3) -> f32 {
-    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
-}
-
 /// A light source.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Light {
@@ -171,6 +170,23 @@ pub enum Light {
     Directional(DirectionalLight),
     /// A constant environment at infinity.
     Environment(ConstantEnvironment),
+    /// An image-based (equirectangular) environment at infinity.
+    EnvironmentMap(EnvironmentMap),
+}
+
+/// Dispatches to the light types that can be hit (area lights and the environment); the delta
+/// lights (point, spot, directional), which no ray can find, give `$delta`. The one place where
+/// a delta light's `pdf_li` and `le` are 0.
+macro_rules! dispatch_hittable {
+    ($self:expr, $l:ident => $e:expr, delta => $delta:expr) => {
+        match $self {
+            Light::Triangle($l) => $e,
+            Light::Sphere($l) => $e,
+            Light::Environment($l) => $e,
+            Light::EnvironmentMap($l) => $e,
+            Light::Point(_) | Light::Spot(_) | Light::Directional(_) => $delta,
+        }
+    };
 }
 
 macro_rules! dispatch {
@@ -182,6 +198,7 @@ macro_rules! dispatch {
             Light::Spot($l) => $e,
             Light::Directional($l) => $e,
             Light::Environment($l) => $e,
+            Light::EnvironmentMap($l) => $e,
         }
     };
 }
@@ -204,14 +221,17 @@ impl Light {
     /// the light's solid angle that is not re-checked.
     #[inline]
     pub fn pdf_li(&self, sp: &ShadingPoint, wi: Vec3, p_light: Vec3) -> PdfSolidAngle {
-        dispatch!(self, l => l.pdf_li(sp, wi, p_light))
+        // A delta light is never found by BSDF sampling: its light technique has no density at
+        // any direction a BSDF sample can take.
+        dispatch_hittable!(self, l => l.pdf_li(sp, wi, p_light), delta => PdfSolidAngle::ZERO)
     }
 
     /// Emitted radiance leaving `p_light` (normal `n_light`) in direction `w` (toward the
     /// viewer). 0 for delta lights. For the environment: the radiance arriving along `-w`.
     #[inline]
     pub fn le(&self, p_light: Vec3, n_light: Vec3, w: Vec3) -> Vec3 {
-        dispatch!(self, l => l.le(p_light, n_light, w))
+        // A delta light cannot be hit: it emits nothing along any ray.
+        dispatch_hittable!(self, l => l.le(p_light, n_light, w), delta => Vec3::ZERO)
     }
 
     /// Total emitted power (luminance-weighted, Rec. 709, in W for unit-luminance RGB), for
@@ -224,17 +244,25 @@ impl Light {
     /// True for lights described by a delta distribution (point, spot, directional).
     #[inline]
     pub fn is_delta(&self) -> bool {
-        matches!(
-            self,
-            Light::Point(_) | Light::Spot(_) | Light::Directional(_)
-        )
+        dispatch_hittable!(self, _l => false, delta => true)
     }
 
     /// True for lights at infinity (directional, environment), which no ray can hit at a finite
     /// distance: an integrator adds the environment's [`Light::le`] to rays that escape.
     #[inline]
     pub fn is_infinite(&self) -> bool {
-        matches!(self, Light::Directional(_) | Light::Environment(_))
+        matches!(
+            self,
+            Light::Directional(_) | Light::Environment(_) | Light::EnvironmentMap(_)
+        )
+    }
+
+    /// True for the lights that rays escaping the scene see ([`Light::Environment`],
+    /// [`Light::EnvironmentMap`]): an integrator adds their [`Light::le`] to escaping rays and
+    /// weighs it against their [`Light::pdf_li`].
+    #[inline]
+    pub fn is_environment(&self) -> bool {
+        matches!(self, Light::Environment(_) | Light::EnvironmentMap(_))
     }
 }
 
@@ -255,6 +283,7 @@ from_light!(PointLight, Point);
 from_light!(SpotLight, Spot);
 from_light!(DirectionalLight, Directional);
 from_light!(ConstantEnvironment, Environment);
+from_light!(EnvironmentMap, EnvironmentMap);
 
 /// A colour with every non-finite or negative component replaced by 0.
 #[inline]

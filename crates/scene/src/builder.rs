@@ -85,6 +85,8 @@ pub(crate) struct Builder<'o> {
     pub directional: Vec<(Vec3, Vec3)>,
     /// Constant environments (radiance): they need the scene radius.
     pub environments: Vec<Vec3>,
+    /// The scene file's environment map (TOML `[environment]`): it needs the scene radius.
+    pub environment_map: Option<crate::EnvironmentOptions>,
     pub cameras: Vec<Camera>,
     pub degenerate: usize,
     /// Triangles the loaders have processed, kept or dropped ([`Builder::count_work`]).
@@ -109,6 +111,7 @@ impl<'o> Builder<'o> {
             lights: Vec::new(),
             directional: Vec::new(),
             environments: Vec::new(),
+            environment_map: None,
             cameras: Vec::new(),
             degenerate: 0,
             processed: 0,
@@ -274,20 +277,36 @@ impl<'o> Builder<'o> {
     }
 
     /// Builds the scene: creates the lights of emissive triangles and spheres and those that
-    /// need the scene's extent, frames a camera if there is none, and checks that something
-    /// lights the scene.
+    /// need the scene's extent, adds the sky of [`LoadOptions::sky`], frames a camera if there
+    /// is none, and warns if nothing lights the scene.
     pub(crate) fn finish(mut self, path: &str, start: Instant) -> Result<Scene, SceneError> {
         let bounds = self.bounds();
-        let scene_radius = bounds
-            .map(|(lo, hi)| 0.5 * (hi - lo).length())
-            .filter(|r| *r > 0.0 && r.is_finite())
-            .unwrap_or(1.0);
+        let scene_radius = crate::scene_radius(bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO)));
         // A light whose power overflows f32 (finite intensity or radiance, but huge, or over a
         // huge area) would never be chosen by power-proportional light sampling: it is dropped
         // with a warning instead of being kept as a light that silently does nothing.
         let finite = |l: &Light| l.power().is_finite();
         let mut overflowing = 0usize;
         let mut lights = Vec::new();
+        let mut warnings = Vec::new();
+        let environment_map = crate::env_map::choose(
+            self.options,
+            self.environment_map.take(),
+            &mut self.environments,
+            path,
+            &mut |w| warnings.push(w),
+        )?;
+        for w in warnings {
+            self.warn(path, w);
+        }
+        if let Some(env) = environment_map {
+            let l = Light::from(crate::load_environment_map(&env, scene_radius)?);
+            if finite(&l) {
+                lights.push(l);
+            } else {
+                overflowing += 1;
+            }
+        }
         let declared = std::mem::take(&mut self.lights)
             .into_iter()
             .chain(
@@ -343,14 +362,6 @@ impl<'o> Builder<'o> {
                 format!("dropped {overflowing} light(s) whose power overflows f32"),
             );
         }
-        if lights.is_empty() && self.options.sky.is_none() {
-            return Err(SceneError::NoLight {
-                path: path.to_owned(),
-            });
-        }
-        if let Some(sky) = self.options.sky {
-            lights.push(ConstantEnvironment::new(sky, scene_radius).into());
-        }
         let bounds = bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO));
         if self.cameras.is_empty() {
             self.cameras
@@ -363,7 +374,7 @@ impl<'o> Builder<'o> {
                 format!("dropped {n} degenerate or non-finite primitive(s)"),
             );
         }
-        Ok(Scene {
+        let mut scene = Scene {
             triangles: self.triangles,
             triangle_info: self.info,
             spheres: self.spheres,
@@ -378,7 +389,16 @@ impl<'o> Builder<'o> {
                 load_time: start.elapsed(),
                 warnings: self.warnings,
             },
-        })
+        };
+        if let Some(sky) = self.options.sky {
+            scene.add_sky(sky);
+        }
+        if !scene.has_lights() {
+            scene.stats.warnings.push(format!(
+                "{path}: the scene has no light source (nothing in it emits light)"
+            ));
+        }
+        Ok(scene)
     }
 }
 

@@ -12,8 +12,8 @@
 //! * **Wavefront OBJ + MTL** (`.obj`; [`load_obj_str`]), parsed by `tobj` (faces) and by this
 //!   crate (MTL). See [the OBJ notes](#wavefront-obj--mtl).
 //! * **veach's own TOML format** (`.toml`; [`load_toml_str`]): a camera, named materials,
-//!   shapes (meshes from files, quads, spheres) and lights. Its reference is in the
-//!   [`toml_format`] module.
+//!   shapes (meshes from files, quads, spheres) and lights. Its reference is
+//!   `docs/scene-format.md`, generated from the schema in [`toml_format`].
 //!
 //! ## Conventions
 //! * Right-handed world space, +Y up (glTF 2.0 §3.4 "Coordinate system and units"); metres.
@@ -58,8 +58,11 @@
 //! * Materials: `pbrMetallicRoughness` factors and textures (baseColor sRGB-decoded,
 //!   metallicRoughness with B = metallic and G = roughness), the texture's `texCoord` (0 or 1),
 //!   sampler wrap modes and `magFilter`; `KHR_materials_specular` factors (its textures are
-//!   ignored with a warning); `doubleSided`. Normal, occlusion and transmission maps, alpha
-//!   modes and vertex colours are ignored (with a warning).
+//!   ignored with a warning); `doubleSided`; `normalTexture` with its `scale` (tangent frame
+//!   per triangle from the UVs: [`Material::mapped_normal`]); `alphaMode` `MASK` with
+//!   `alphaCutoff` (cut-outs for every ray: [`AlphaMode`]). Occlusion and transmission maps,
+//!   alpha mode `BLEND` (rendered opaque), `TANGENT` attributes and vertex colours are ignored
+//!   (with a warning).
 //! * Emission: `emissiveFactor` × `emissiveStrength` (× `emissiveTexture`). Each triangle with
 //!   non-zero emission becomes a [`Light::Triangle`] emitting from its front face only unless
 //!   the material is `doubleSided`. **Approximation:** an emitter has one radiance per
@@ -90,11 +93,16 @@
 //! No input makes a loader panic or allocate more than the data it was given justifies: every
 //! index and size that comes from a file is checked before use, and errors name the file
 //! ([`SceneError`]). Degenerate or non-finite triangles are dropped and counted
-//! ([`LoadStats::degenerate_triangles`]). A scene without any light is an error
-//! ([`SceneError::NoLight`]) unless [`LoadOptions::sky`] is set.
+//! ([`LoadStats::degenerate_triangles`]).
+//!
+//! ## Scenes without lights
+//! A scene in which nothing emits (most glTF models) loads like any other, with a warning in
+//! [`LoadStats::warnings`]; [`Scene::has_lights`] tells. What to light it with is the caller's
+//! choice: [`LoadOptions::sky`] adds a sky at load time, [`Scene::add_sky`] afterwards.
 
 mod builder;
 mod camera;
+mod env_map;
 mod error;
 mod gltf_loader;
 mod material;
@@ -110,8 +118,11 @@ pub use veach_bsdf::Bsdf;
 pub use veach_lights::{Light, TriangleSampling};
 
 pub use camera::Camera;
+pub use env_map::{
+    EnvironmentImage, EnvironmentOptions, load_environment_map, read_environment_image,
+};
 pub use error::SceneError;
-pub use material::{Material, MaterialModel, TextureBinding};
+pub use material::{AlphaMode, Material, MaterialModel, TextureBinding, uv_derivatives};
 pub use texture::{Filter, Texture, WrapMode};
 
 /// Shading data of one triangle, parallel to [`Scene::triangles`].
@@ -175,22 +186,27 @@ pub struct LoadStats {
 /// How to load.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadOptions {
-    /// If set, adds a [`Light::Environment`] of this constant radiance (and a scene without
-    /// any other light is then not an error).
+    /// If set, adds a [`Light::Environment`] of this constant radiance, as [`Scene::add_sky`]
+    /// does, to every scene (lit or not).
     pub sky: Option<Vec3>,
     /// How emissive triangles are sampled.
     pub triangle_sampling: TriangleSampling,
     /// The aspect ratio (width / height) used to frame a camera for files without one.
     pub default_aspect: f32,
+    /// If set, adds a [`Light::EnvironmentMap`] read from this file (`.hdr` or `.exr`); it
+    /// replaces the file's own environment and constant skies (with a warning), and together
+    /// with [`LoadOptions::sky`] it is an error (one environment at most).
+    pub environment: Option<EnvironmentOptions>,
 }
 
 impl Default for LoadOptions {
-    /// No sky, spherical-triangle (solid angle) sampling, aspect 1.
+    /// No sky, spherical-triangle (solid angle) sampling, aspect 1, no environment map.
     fn default() -> Self {
         LoadOptions {
             sky: None,
             triangle_sampling: TriangleSampling::SolidAngle,
             default_aspect: 1.0,
+            environment: None,
         }
     }
 }
@@ -233,6 +249,25 @@ impl Scene {
         }
     }
 
+    /// Whether anything lights the scene: a light of positive, finite power (the lights a
+    /// power-proportional light sampler can choose). A scene without one loads with a warning
+    /// and renders black until a light is added, e.g. by [`Scene::add_sky`].
+    pub fn has_lights(&self) -> bool {
+        self.lights.iter().any(|l| {
+            let p = l.power();
+            p > 0.0 && p.is_finite()
+        })
+    }
+
+    /// Adds a constant environment ([`Light::Environment`]) of radiance `radiance`, sized to the
+    /// scene's bounds: the same light that [`LoadOptions::sky`] adds at load time. (It does not
+    /// remove the load's warning that the file has no light.)
+    pub fn add_sky(&mut self, radiance: Vec3) {
+        let r = scene_radius(self.bounds);
+        self.lights
+            .push(veach_lights::ConstantEnvironment::new(radiance, r).into());
+    }
+
     /// Number of triangles that are lights.
     pub fn emissive_triangle_count(&self) -> usize {
         self.triangle_info
@@ -252,14 +287,14 @@ impl Scene {
                 Light::Point(_) => 2,
                 Light::Spot(_) => 3,
                 Light::Directional(_) => 4,
-                Light::Environment(_) => 5,
+                Light::Environment(_) | Light::EnvironmentMap(_) => 5,
             };
             counts[k] += 1;
         }
         let power: f32 = self
             .lights
             .iter()
-            .filter(|l| !matches!(l, Light::Environment(_)))
+            .filter(|l| !l.is_environment())
             .map(Light::power)
             .sum();
         let (lo, hi) = self.bounds;
@@ -396,6 +431,15 @@ pub fn load_toml_str(
     let mut b = builder::Builder::new(options);
     toml_format::import(&mut b, src, base_dir, name)?;
     b.finish(name, start)
+}
+
+/// The radius of the bounding sphere of `bounds` (`(min, max)`), 1 where that is not positive
+/// and finite (a scene without geometry): what lights at infinity are sized to.
+pub(crate) fn scene_radius(bounds: (Vec3, Vec3)) -> f32 {
+    let (lo, hi) = bounds;
+    Some(0.5 * (hi - lo).length())
+        .filter(|r| *r > 0.0 && r.is_finite())
+        .unwrap_or(1.0)
 }
 
 /// How a scene file that is included by another (a TOML `mesh` shape) is overridden.

@@ -60,10 +60,12 @@ fn cornell_box_obj() {
             albedo: Vec3::new(0.63, 0.065, 0.05)
         }
     );
-    // No camera in the OBJ: the framing camera looks down -Z at the box, from in front.
+    // No camera in the OBJ: the framing camera looks at the box from above its front (+Z),
+    // three-quarter view (see `Camera::frame_bounds_fov`), and sees all of it.
     let c = &s.cameras[0];
-    assert_eq!(c.forward, Vec3::NEG_Z);
-    assert!(c.position.z > 0.99);
+    assert!(c.is_auto_framed());
+    assert!(c.forward.z < 0.0 && c.forward.y < 0.0 && c.forward.x < 0.0);
+    assert!(c.position.z > 0.99 && c.position.y > 1.0);
     assert!((c.yfov - 40f32.to_radians()).abs() < 1e-6);
     for v in s.triangles.iter().flatten() {
         let d = *v - c.position;
@@ -139,11 +141,15 @@ fn mtl_mapping_polygons_and_negative_indices() {
         == MaterialModel::Lambert {
             albedo: Vec3::splat(0.5)
         }));
-    let err = load_obj_str(obj, Some(&dir), "inline.obj", &LoadOptions::default()).unwrap_err();
+    // Nothing emits: without a sky it loads unlit, with a warning naming the file.
+    let s = load_obj_str(obj, Some(&dir), "inline.obj", &LoadOptions::default()).unwrap();
+    assert!(!s.has_lights() && s.lights.is_empty());
     assert!(
-        err.to_string()
-            .starts_with("inline.obj: scene has no light"),
-        "{err}"
+        s.stats.warnings.contains(
+            &"inline.obj: the scene has no light source (nothing in it emits light)".to_owned()
+        ),
+        "{:?}",
+        s.stats.warnings
     );
     std::fs::remove_dir_all(&dir).ok();
 }
