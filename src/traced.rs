@@ -52,7 +52,7 @@ impl TracedScene {
         let environment = scene
             .lights
             .iter()
-            .position(|l| matches!(l, Light::Environment(_)))
+            .position(|l| l.is_environment())
             .map(|i| i as u32);
         let masked = scene
             .materials

@@ -106,7 +106,7 @@ impl TestScene {
     }
 
     pub fn add_light(&mut self, light: Light) {
-        if matches!(light, Light::Environment(_)) {
+        if light.is_environment() {
             self.environment = Some(self.lights.len() as u32);
         }
         self.lights.push(light);
