@@ -76,6 +76,10 @@ fn invalid_values_are_errors() {
         toml_err("[[lights]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = -1\npower = 10\n");
     assert_eq!(line, 4);
     assert!(msg.contains("radius") && msg.contains("positive"), "{msg}");
+    let (line, msg) =
+        toml_err("[[lights]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 0\npower = 10\n");
+    assert_eq!(line, 4);
+    assert_eq!(msg, "`radius` = 0 must be positive");
     let (line, msg) = toml_err(&format!(
         "{MAT}[[shapes]]\ntype = \"quad\"\ncorner = [0, 0, 0]\nedge1 = [1, 0, 0]\nedge2 = [2, 0, 0]\nmaterial = \"m\"\n"
     ));
