@@ -5,11 +5,13 @@
         Mitsuba's `path` integrator (max_depth -1: unbounded; Russian roulette from depth 5,
         Mitsuba's default), independent sampler, passes of 256 spp averaged, on cornell.xml
         → benches/mitsuba/cornell-mitsuba-ref.exr (the committed reference).
-    python3 benches/mitsuba/cornell.py direct-check [--spp 1024] [--size 128]
+    python3 benches/mitsuba/cornell.py direct-check [--spp 2048] [--size 128]
         Verifies the twin itself (materials, emitter, camera, box filter) where veach can
         already render it: veach's direct lighting (`--mis power`, 1 + 1) on cornell.toml
         against Mitsuba's `direct` integrator (1 + 1, power heuristic) on cornell.xml, both at
-        --spp, compared by compare.py (image mean within 1 %, 16 × 16 block means within 3 %).
+        --spp (as two independent halves, whose difference gives each block's standard error
+        and z-score), compared by compare.py (image mean within 1 %, 16 × 16 block means
+        within 3 %).
     python3 benches/mitsuba/cornell.py check VEACH.exr
         compare.py of a veach render (e.g. of the path tracer:
         `veach render benches/mitsuba/cornell.toml --width 128 --height 128 --spp 1024
@@ -63,7 +65,7 @@ def main():
     r.add_argument("--size", type=int, default=128)
     r.add_argument("--threads", type=int, default=2)
     d = sub.add_parser("direct-check")
-    d.add_argument("--spp", type=int, default=1024)
+    d.add_argument("--spp", type=int, default=2048)
     d.add_argument("--size", type=int, default=128)
     d.add_argument("--threads", type=int, default=2)
     d.add_argument("--veach", default=os.path.join(ROOT, "target", "release", "veach"))
@@ -86,23 +88,34 @@ def main():
         return
 
     os.makedirs(OUT, exist_ok=True)
-    vpath = os.path.join(OUT, f"cornell-veach-direct-{args.size}-{args.spp}.exr")
-    mpath = os.path.join(OUT, f"cornell-mitsuba-direct-{args.size}-{args.spp}.exr")
-    cmd = [args.veach, "render", TOML, "--width", str(args.size), "--height", str(args.size),
-           "--spp", str(args.spp), "--light-samples", "1", "--bsdf-samples", "1", "--mis",
-           "power", "--threads", str(args.threads), "--seed", "1", "-o", vpath, "-q"]
-    print(" ".join(os.path.relpath(x, ROOT) if x.startswith(ROOT) else x for x in cmd),
-          flush=True)
-    t0 = time.perf_counter()
-    subprocess.run(cmd, check=True)
-    print(f"  veach: {time.perf_counter() - t0:.1f} s", flush=True)
+    # Each renderer renders two independent halves of --spp: their mean is compared, and their
+    # difference estimates each pixel's variance, for the block z-scores.
+    half = max(1, args.spp // 2)
+    vh, mh = [], []
+    for k, seed in enumerate((1, 2)):
+        vpath = os.path.join(OUT, f"cornell-veach-direct-{args.size}-{half}spp-seed{seed}.exr")
+        cmd = [args.veach, "render", TOML, "--width", str(args.size), "--height",
+               str(args.size), "--spp", str(half), "--light-samples", "1", "--bsdf-samples", "1",
+               "--mis", "power", "--threads", str(args.threads), "--seed", str(seed), "-o",
+               vpath, "-q"]
+        print(" ".join(os.path.relpath(x, ROOT) if x.startswith(ROOT) else x for x in cmd),
+              flush=True)
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True)
+        print(f"  veach: {time.perf_counter() - t0:.1f} s", flush=True)
+        vh.append(compare.read_exr(vpath))
     direct = mi.load_dict({"type": "direct", "emitter_samples": 1, "bsdf_samples": 1})
-    t0 = time.perf_counter()
-    img = mitsuba_render(mi, args.size, args.spp, integrator=direct, seed0=1000)
-    mi.Bitmap(img.astype(np.float32)).write(mpath)
-    print(f"  Mitsuba direct: {time.perf_counter() - t0:.1f} s", flush=True)
-    res = compare.compare(compare.read_exr(vpath), compare.read_exr(mpath))
-    print(compare.report(res, "veach direct", "Mitsuba direct"))
+    for k in range(2):
+        t0 = time.perf_counter()
+        img = mitsuba_render(mi, args.size, half, integrator=direct, seed0=1000 + 100 * k)
+        mi.Bitmap(img.astype(np.float32)).write(
+            os.path.join(OUT, f"cornell-mitsuba-direct-{args.size}-{half}spp-{k}.exr"))
+        print(f"  Mitsuba direct, {half} spp: {time.perf_counter() - t0:.1f} s", flush=True)
+        mh.append(img)
+    v, m = 0.5 * (vh[0] + vh[1]), 0.5 * (mh[0] + mh[1])
+    res = compare.compare(v, m, var_a=0.25 * (vh[0] - vh[1]) ** 2,
+                          var_b=0.25 * (mh[0] - mh[1]) ** 2)
+    print(compare.report(res, f"veach direct {args.spp} spp", f"Mitsuba direct {args.spp} spp"))
     sys.exit(0 if res["ok"] else 1)
 
 
