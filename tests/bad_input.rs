@@ -981,13 +981,13 @@ fn toml_errors_name_the_line() {
             "radius = 1",
             "radius = 1\nradius2 = 3",
             "radius2",
-            "unknown field",
+            "unknown key",
         ),
         (
             "[[lights]]",
             "[[lights]]\ncolour = [1, 1, 1]",
             "colour",
-            "unknown field",
+            "unknown key",
         ),
         (
             "type = \"lambert\"",
