@@ -727,7 +727,12 @@ fn describe(scene: &Scene, lighting: Lighting) -> Result<String> {
     let power: f64 = scene
         .lights
         .iter()
-        .filter(|l| !matches!(l, Light::Environment(_) | Light::EnvironmentMap(_) | Light::Directional(_)))
+        .filter(|l| {
+            !matches!(
+                l,
+                Light::Environment(_) | Light::EnvironmentMap(_) | Light::Directional(_)
+            )
+        })
         .map(|l| f64::from(l.power()))
         .sum::<f64>()
         + 0.0;

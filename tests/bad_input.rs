@@ -483,6 +483,25 @@ fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
 /// Asserts that `path` is refused cleanly (see [`check`]) with a message containing each of
 /// `needles`; returns the message.
 #[track_caller]
+/// Loads `path` without a sky: since veach-scene warns instead of refusing a scene without
+/// lights, it must load with no light and a warning that says so.
+fn loads_unlit(path: &Path) {
+    let scene = load(path, &LoadOptions::default())
+        .unwrap_or_else(|e| panic!("{}: refused: {e}", path.display()));
+    assert!(
+        scene.lights.is_empty(),
+        "{}: {:?}",
+        path.display(),
+        scene.lights
+    );
+    assert!(
+        scene.stats.warnings.iter().any(|w| w.contains("no light")),
+        "{}: no warning about the missing light: {:?}",
+        path.display(),
+        scene.stats.warnings
+    );
+}
+
 fn refused(path: &Path, options: &LoadOptions, needles: &[&str]) -> String {
     let r = check(path, options);
     assert!(
@@ -763,12 +782,12 @@ fn zero_area_triangles_are_dropped() {
     let (t, d, _) = loaded(&write(&dir, "collinear.obj", obj), &sky());
     assert_eq!((t, d), (1, 3));
     // Only degenerate triangles, one of them emissive: no light is left, so without a sky the
-    // scene is refused as having no light.
+    // scene loads with no light and a warning.
     let pos = [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0]];
     let p = write(&dir, "line.gltf", embedded_gltf(&pos, &[0, 1, 2, 0, 0, 0]));
     let (t, d, _) = loaded(&p, &sky());
     assert_eq!((t, d), (0, 2));
-    refused(&p, &LoadOptions::default(), &["no light"]);
+    loads_unlit(&p);
     // A sliver whose area is below f32 resolution relative to its size.
     let obj = "v 0 0 0\nv 1e6 0 0\nv 5e5 1e-3 0\nf 1 2 3\n";
     let (t, d, _) = loaded(&write(&dir, "sliver.obj", obj), &sky());
@@ -794,7 +813,7 @@ fn empty_files_and_directories() {
     for f in ["empty.obj", "empty.toml"] {
         let p = write(&dir, f, "");
         assert_eq!(loaded(&p, &sky()).0, 0);
-        refused(&p, &LoadOptions::default(), &["no light"]);
+        loads_unlit(&p);
     }
     // Not scene formats, empty or not.
     for f in [
@@ -993,7 +1012,7 @@ fn toml_errors_name_the_line() {
             "type = \"lambert\"",
             "type = \"lambertian\"",
             "lambertian",
-            "unknown materials type",
+            "unknown type `lambertian` in [materials.white]",
         ),
         (
             "material = \"white\"",
