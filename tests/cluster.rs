@@ -164,7 +164,7 @@ fn merged_parts_equal_the_single_machine_render_bitwise() {
     assert_eq!(attrs["veach.seed"], "5");
     assert_eq!(attrs["veach.strategy"], "multi Balance 1+1");
     assert_eq!(attrs["veach.integrator"], "direct");
-    assert_eq!(attrs["veach.sampler"], "independent");
+    assert_eq!(attrs["veach.sampler"], "sobol");
     assert_eq!(attrs["veach.version"], env!("CARGO_PKG_VERSION"));
     assert!(attrs["veach.scene"].ends_with("scene.toml"));
     let whole_attrs = read_exr_channels(&whole).unwrap().attributes;
