@@ -253,6 +253,12 @@ pub fn load_lit(path: &Path, options: &LoadOptions) -> Result<(Scene, Lighting),
             if has_power(&scene.lights[..own]) {
                 return Ok((scene, Lighting::File { sky: options.sky }));
             }
+            // The loader warns that nothing emits light; the lighting chosen here (reported as
+            // `Lighting`) answers that warning, so it is not repeated.
+            scene
+                .stats
+                .warnings
+                .retain(|w| !w.contains("the scene has no light source"));
             if let Some(s) = options.sky {
                 return Ok((scene, Lighting::Sky(s)));
             }
