@@ -126,8 +126,10 @@ fn slope(points: &[(f64, f64)]) -> f64 {
 
 #[test]
 fn convergence_rate_quad_light_over_a_lambert_plane() {
-    // Light sampling of one quad light by area: a smooth integrand over the light's two
-    // dimensions. The reference is Lambert's polygon formula, as in closed_forms.rs.
+    // Light sampling of one triangle light by area: a smooth integrand over the light's two
+    // dimensions only (one light, so the selection is trivial — with two triangles the
+    // selection × point product is only Latin-hypercube stratified and converges at N⁻¹).
+    // The reference is Lambert's polygon formula, as in closed_forms.rs.
     let mut scene = TestScene::new(vec![
         Lambert::new(Vec3::ZERO).into(),
         Lambert::new(Vec3::splat(0.5)).into(),
@@ -138,13 +140,23 @@ fn convergence_rate_quad_light_over_a_lambert_plane() {
         Vec3::new(0.0, 1.2, 0.0),
         Vec3::new(1.0, 0.0, 0.3),
     );
-    scene.add_quad_light(corner, e1, e2, Vec3::splat(2.0), TriangleSampling::Area);
+    let verts = [corner, corner + e1, corner + e1 + e2];
+    let l = scene.lights.len() as u32;
+    scene.lights.push(
+        veach_lights::TriangleLight::new(verts, Vec3::splat(2.0), false, TriangleSampling::Area)
+            .unwrap()
+            .into(),
+    );
+    scene.shapes.push(common::Shape::Triangle {
+        v: verts,
+        light: Some(l),
+        material: 0,
+    });
     let scene = scene.finish();
-    let verts = [corner, corner + e1, corner + e1 + e2, corner + e2];
     let mut sum = 0.0;
-    for i in 0..4 {
+    for i in 0..3 {
         let a = verts[i].as_dvec3().normalize();
-        let b = verts[(i + 1) % 4].as_dvec3().normalize();
+        let b = verts[(i + 1) % 3].as_dvec3().normalize();
         sum += a.dot(b).clamp(-1.0, 1.0).acos() * glam::DVec3::Z.dot(a.cross(b).normalize());
     }
     let exact = 0.5 / std::f64::consts::PI * (0.5 * 2.0 * sum).abs();
