@@ -604,8 +604,16 @@ fn render(args: RenderArgs) -> Result<()> {
             Strategy::OneSample { .. } => 1.0,
         };
     eprintln!(
-        "veach: {} {}x{} {} spp in {:.2} s (load {:.2} s, bvh {:.3} s): {:.2} M samples/s, ≤ {:.2} M rays/s, {} non-finite samples discarded",
+        "veach: {}{} {}x{} {} spp in {:.2} s (load {:.2} s, bvh {:.3} s): {:.2} M samples/s, ≤ {:.2} M rays/s, {} non-finite samples discarded{}",
         args.scene.display(),
+        args.part
+            .map(|p| format!(
+                " part {}/{} (samples {:?})",
+                p.index,
+                p.count,
+                film.samples()
+            ))
+            .unwrap_or_default(),
         w,
         h,
         film.spp,
@@ -614,7 +622,8 @@ fn render(args: RenderArgs) -> Result<()> {
         traced.build_time.as_secs_f64(),
         samples / seconds / 1e6,
         samples * rays_per_sample / seconds / 1e6,
-        film.nonfinite()
+        film.nonfinite(),
+        out_of_range_note(film.out_of_range())
     );
     Ok(())
 }
