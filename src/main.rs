@@ -48,12 +48,15 @@ enum Command {
         /// The merged linear float EXR.
         #[arg(short, long)]
         output: PathBuf,
-        /// sRGB 8-bit PNG output too (tone map: 2^exposure, clamp, sRGB).
+        /// sRGB 8-bit PNG output too (through --tonemap and --exposure, as `render`'s PNGs).
         #[arg(long)]
         png: Option<PathBuf>,
-        /// Exposure (stops) for the PNG.
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-        exposure: f32,
+        /// Tone map of the PNG: agx, aces or clamp.
+        #[arg(long, default_value_t = ToneMap::Agx)]
+        tonemap: ToneMap,
+        /// Exposure of the PNG: stops, or auto.
+        #[arg(long, default_value = "0", allow_hyphen_values = true)]
+        exposure: Exposure,
     },
     /// Compare an image against a reference: MSE, relMSE, mean absolute relative error, max.
     Compare {
@@ -411,7 +414,8 @@ fn render(args: RenderArgs) -> Result<()> {
             },
         }
     } else if args.one_sample {
-        let c = args.light_samples as f32 / (args.light_samples + args.bsdf_samples) as f32;
+        let (n_l, n_b) = (f64::from(args.light_samples), f64::from(args.bsdf_samples));
+        let c = (n_l / (n_l + n_b)) as f32;
         Strategy::OneSample {
             weight: args.mis,
             light_probability: c,
@@ -727,7 +731,12 @@ fn describe(scene: &Scene, lighting: Lighting) -> Result<String> {
     let power: f64 = scene
         .lights
         .iter()
-        .filter(|l| !matches!(l, Light::Environment(_) | Light::EnvironmentMap(_) | Light::Directional(_)))
+        .filter(|l| {
+            !matches!(
+                l,
+                Light::Environment(_) | Light::EnvironmentMap(_) | Light::Directional(_)
+            )
+        })
         .map(|l| f64::from(l.power()))
         .sum::<f64>()
         + 0.0;
@@ -816,13 +825,30 @@ fn out_of_range_note(n: u64) -> String {
     }
 }
 
-fn merge(parts: Vec<PathBuf>, output: PathBuf, png: Option<PathBuf>, exposure: f32) -> Result<()> {
+fn merge(
+    parts: Vec<PathBuf>,
+    output: PathBuf,
+    png: Option<PathBuf>,
+    display: Display,
+) -> Result<()> {
+    // The formats follow the extensions, as for `render`.
+    if ImageFormat::from_path(&output)? != ImageFormat::Exr {
+        bail!(
+            "-o {}: merge writes the EXR of exact sums; the name must end in .exr (--png for a PNG)",
+            output.display()
+        );
+    }
+    if let Some(p) = &png {
+        if ImageFormat::from_path(p).ok() != Some(ImageFormat::Png) {
+            bail!("--png {}: the file name must end in .png", p.display());
+        }
+    }
     let start = Instant::now();
     let (film, info) = veach::partial::merge_partials(&parts)?;
     image_io::write_film_exr(&output, &film, &info)?;
     if let Some(p) = &png {
         let (w, h) = (film.width as usize, film.height as usize);
-        image_io::write_png(p, w, h, &film.mean(), exposure)?;
+        veach::tonemap::write_png(p, w, h, &film.mean(), &display)?;
     }
     eprintln!(
         "veach: merged {} parts of {}: {}x{} {} spp ({:.2} s of rendering) in {:.2} s, {} non-finite samples discarded{}",
@@ -888,8 +914,9 @@ fn main() -> ExitCode {
             parts,
             output,
             png,
+            tonemap,
             exposure,
-        } => merge(parts, output, png, exposure),
+        } => merge(parts, output, png, Display { tonemap, exposure }),
         Command::Compare { a, b, json } => compare(a, b, json),
     };
     match result {

@@ -29,7 +29,7 @@ use glam::Vec3;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use veach_integrator::{PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy};
-use veach_lights::{ConstantEnvironment, DirectionalLight, Light, TriangleSampling};
+use veach_lights::{ConstantEnvironment, DirectionalLight, TriangleSampling};
 use veach_scene::{Camera, LoadOptions, Scene, SceneError};
 
 /// Radiance (W m⁻² sr⁻¹, white) of the uniform sky of [the default lighting](self#the-default-lighting).
@@ -40,9 +40,10 @@ pub const DEFAULT_SKY_RADIANCE: f32 = 0.3;
 /// 0.7 to a white Lambertian surface that faces it.
 pub const DEFAULT_SUN_IRRADIANCE: f32 = 0.7 * std::f32::consts::PI;
 
-/// The most pixels an image may have: 2²⁵ = 33,554,432. 8K UHD (7680 × 4320 = 33.2 M) fits;
-/// the film keeps 80 bytes of running statistics per pixel (2.7 GB at the limit), and the EXR
-/// and PNG outputs need their own copies besides.
+/// The most pixels an image may have: 2²⁵ = 33,554,432. 8K UHD (7680 × 4320 = 33.2 M) fits.
+/// The film keeps at least 64 bytes per pixel (four sample counts and the `i128` sums of R, G,
+/// B: 2.1 GB at the limit), 48 more per extra layer and 96 for the variance, and the EXR and PNG
+/// outputs need their own copies besides.
 pub const MAX_PIXELS: u64 = 1 << 25;
 
 /// The vertical field of view of the automatic camera and of `look_at` cameras when none is
@@ -175,6 +176,8 @@ pub enum Lighting {
     },
     /// The file has no light: by the requested sky alone.
     Sky(Vec3),
+    /// The file has no light: by the requested environment map (and sky, if one was asked for).
+    EnvironmentMap,
     /// The file has no light: by [the default lighting](self#the-default-lighting).
     Default,
 }
@@ -195,6 +198,9 @@ impl std::fmt::Display for Lighting {
                 "the file has no light; a uniform sky of radiance {} (--sky)",
                 rgb(*s)
             ),
+            Lighting::EnvironmentMap => {
+                write!(f, "the file has no light; the environment map (--env)")
+            }
             Lighting::Default => write!(
                 f,
                 "the file has no light; veach's default: a uniform sky of radiance \
@@ -212,13 +218,6 @@ fn rgb(c: Vec3) -> String {
     } else {
         format!("{},{},{}", c.x, c.y, c.z)
     }
-}
-
-/// Whether some light can be sampled (positive, finite power).
-fn has_power(lights: &[Light]) -> bool {
-    lights
-        .iter()
-        .any(|l| l.power() > 0.0 && l.power().is_finite())
 }
 
 /// Radius of the bounding sphere of the scene's bounds (1 for an empty scene), the radius the
@@ -245,13 +244,19 @@ pub fn load_lit(path: &Path, options: &LoadOptions) -> Result<(Scene, Lighting),
     }
     match veach_scene::load(path, options) {
         Ok(mut scene) => {
-            // The loader appends the requested sky after the file's own lights.
-            let own = scene
+            // A requested sky or environment map is an environment light; the file's own
+            // environments count as the file's lights only when none was requested.
+            let requested = options.sky.is_some() || options.environment.is_some();
+            let file_lit = scene
                 .lights
-                .len()
-                .saturating_sub(usize::from(options.sky.is_some()));
-            if has_power(&scene.lights[..own]) {
+                .iter()
+                .filter(|l| !(requested && l.is_environment()))
+                .any(|l| l.power() > 0.0 && l.power().is_finite());
+            if file_lit {
                 return Ok((scene, Lighting::File { sky: options.sky }));
+            }
+            if options.environment.is_some() {
+                return Ok((scene, Lighting::EnvironmentMap));
             }
             if let Some(s) = options.sky {
                 return Ok((scene, Lighting::Sky(s)));
@@ -336,7 +341,7 @@ pub fn check_size(width: u32, height: u32) -> Result<(), Error> {
     if n > MAX_PIXELS {
         return Err(Error::Options(format!(
             "a {width}x{height} image has {n} pixels, more than the limit of {MAX_PIXELS} \
-             (2^25: 8K UHD fits; the film takes 80 bytes per pixel)"
+             (2^25: 8K UHD fits; the film takes at least 64 bytes per pixel)"
         )));
     }
     Ok(())

@@ -338,6 +338,64 @@ fn the_output_format_follows_the_extension() {
     assert!(!jpg.exists());
 }
 
+#[test]
+fn merge_writes_what_its_names_say_and_tone_maps_like_render() {
+    let dir = scratch("newcomer-merge");
+    let args = ["--width", "16", "--spp", "4", "-q"];
+    let parts: Vec<PathBuf> = (0..2)
+        .map(|k| {
+            let p = dir.join(format!("part-{k}.exr"));
+            ok(veach()
+                .args(["render", &khronos(BOX)])
+                .args(args)
+                .args(["--part", &format!("{k}/2"), "-o"])
+                .arg(&p));
+            p
+        })
+        .collect();
+    let (merged, merged_png, single_png) = (
+        dir.join("merged.exr"),
+        dir.join("merged.png"),
+        dir.join("single.png"),
+    );
+    ok(veach()
+        .arg("merge")
+        .args(&parts)
+        .arg("-o")
+        .arg(&merged)
+        .arg("--png")
+        .arg(&merged_png));
+    ok(veach()
+        .args(["render", &khronos(BOX)])
+        .args(args)
+        .arg("-o")
+        .arg(&single_png));
+    // The merged PNG is the single render's PNG: the same tone map (AgX by default).
+    assert_eq!(
+        std::fs::read(&merged_png).unwrap(),
+        std::fs::read(&single_png).unwrap()
+    );
+    // A PNG name for the EXR, or another name for the PNG, is refused.
+    let e = fails(
+        veach()
+            .arg("merge")
+            .args(&parts)
+            .arg("-o")
+            .arg(dir.join("m.png")),
+    );
+    assert!(e.contains("must end in .exr"), "{e}");
+    let e = fails(
+        veach()
+            .arg("merge")
+            .args(&parts)
+            .arg("-o")
+            .arg(dir.join("m.exr"))
+            .arg("--png")
+            .arg(dir.join("m.tif")),
+    );
+    assert!(e.contains("must end in .png"), "{e}");
+}
+
 // ---- 4. Tone mapping ------------------------------------------------------------------------
 
 #[test]
@@ -449,16 +507,25 @@ fn info_and_compare_print_sensibly() {
         lights.ends_with("power of the finite ones: 0 W") && !lights.contains("-0"),
         "{out}"
     );
-    // One warning: singular, listed once (not also on stderr).
-    let out = veach()
-        .args(["info", &khronos("Cameras/glTF/Cameras.gltf")])
-        .output()
-        .unwrap();
+    // One warning (Box.glb has no light): singular, listed once (not also on stderr).
+    let out = veach().args(["info", &khronos(BOX)]).output().unwrap();
     let (o, e) = (text(&out.stdout), text(&out.stderr));
     assert!(
         o.contains(", 1 warning\n") && !o.contains("1 warnings"),
         "{o}"
     );
+    assert_eq!(
+        (o.clone() + &e).matches("no light source").count(),
+        1,
+        "{o}{e}"
+    );
+    // Two: plural, each once.
+    let out = veach()
+        .args(["info", &khronos("Cameras/glTF/Cameras.gltf")])
+        .output()
+        .unwrap();
+    let (o, e) = (text(&out.stdout), text(&out.stderr));
+    assert!(o.contains(", 2 warnings\n"), "{o}");
     assert_eq!(
         (o.clone() + &e).matches("orthographic").count(),
         1,
