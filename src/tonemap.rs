@@ -20,15 +20,18 @@
 //! (Reinhard, Stark, Shirley & Ferwerda 2002, "Photographic Tone Reproduction for Digital
 //! Images", eqs. 1–2: `L̄w = exp(mean log(δ + Lw))`, `scale = a / L̄w`, `a = 0.18`).
 //!
-//! **The default is AgX at exposure 0.** Looked at on the Khronos samples under veach's default
-//! light: with clamp, the lamp bulb of `LightsPunctualLamp` and the strong emitters of
-//! `EmissiveStrengthTest` blow out to flat discs that hide their shape (the lamp needed
-//! `--exposure -3`), while AgX keeps a gradient up to 16× the exposure's white and leaves
-//! surfaces under 1 W m⁻² sr⁻¹ readable; ACES's curve is similar in the highlights but pushes
-//! saturated emitters toward a hue shift (bright blue toward purple, per-channel clipping) and
-//! darkens mid-tones more. Automatic exposure is not the default because it makes the PNG of
-//! a render depend on what else is in the frame (a bright background darkens the model);
-//! `--exposure auto` is there when a scene's scale is unknown.
+//! **The default is AgX at exposure 0.** Measured on Khronos samples (240 × 180, 8 spp, the
+//! brightest 8-bit pixel of each emitter): the five emitters of `EmissiveStrengthTest`
+//! (strengths 1, 2, 4, 8, 16 of one blue-cyan colour) come out under clamp as (89, 188, 243) for
+//! strength 1 and with green and blue clipped to 255 for all four others, which differ only in
+//! red; under ACES as (69, 177, 209) … (230, 253, 255) and under AgX as (120, 176, 200) …
+//! (231, 248, 254), all five distinct. The lamp of `LightsPunctualLamp` needed `--exposure -3`
+//! under clamp. Of the two filmic curves, ACES keeps more saturation in dim emitters and
+//! clips channel by channel near white; AgX maps greys to greys (its inset matrix has unit row
+//! sums) and desaturates bright colours toward white, which is Blender's reason for its
+//! default. Automatic exposure is not the default because it makes the brightness of a model's
+//! PNG depend on what else is in the frame; `--exposure auto` is there when a scene's scale is
+//! unknown.
 
 use crate::image_io::{self, ImageError};
 use glam::{Mat3, Vec3};

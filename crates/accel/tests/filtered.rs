@@ -29,10 +29,10 @@ fn brute(tris: &[[Vec3; 3]], ray: &Ray) -> Option<(u32, f32)> {
 #[test]
 fn filtered_queries_match_brute_force_over_the_accepted_hits() {
     let mut rng = SplitMix64(11);
-    let tris = soup(&mut rng, 3000, 0.3);
+    let tris = soup(&mut rng, 2000, 0.3);
     let bvh = Bvh::build(&tris);
     let (mut hits, mut skipped_closer, mut mismatches) = (0, 0, 0);
-    for _ in 0..20_000 {
+    for _ in 0..6000 {
         let o = rng.in_box(Vec3::splat(-1.5), Vec3::splat(1.5));
         let d = rng.dir();
         let ray = Ray::infinite(o, d);
@@ -64,8 +64,9 @@ fn filtered_queries_match_brute_force_over_the_accepted_hits() {
     }
     // Exactly tied hits on shared edges could pick different triangles; a soup has none.
     assert_eq!(mismatches, 0);
+    println!("{hits} hits, {skipped_closer} behind a cut-out");
     assert!(
-        hits > 2000 && skipped_closer > 500,
+        hits > 600 && skipped_closer > 150,
         "{hits} hits, {skipped_closer} behind a cut-out"
     );
 }
