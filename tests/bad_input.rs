@@ -23,10 +23,14 @@ use veach::lights::Light;
 use veach::sampling::SamplerKind;
 use veach::scene::{LoadOptions, Scene, SceneError, load};
 
-/// Longest a single load may take (release build, 2-core machine shared with other builds).
-const MAX_LOAD: Duration = Duration::from_secs(1);
-/// Longest the BVH build and the 8 × 8 render of a loaded scene may take.
-const MAX_RENDER: Duration = Duration::from_secs(5);
+/// A hang guard for one load, not a speed assertion (speed is measured in `cargo bench`, and
+/// wall time on a shared CI machine varies by 10×): every file here loads in milliseconds,
+/// so only a hang or work that grows with a declared size rather than with the file (an
+/// accidental O(n²) over 10⁶ vertices takes hours) reaches it. The bounds on that work are
+/// asserted by what the loader refuses and the message it gives (the amplification tests).
+const MAX_LOAD: Duration = Duration::from_secs(30);
+/// The same guard for the BVH build and the 8 × 8 render of a loaded scene.
+const MAX_RENDER: Duration = Duration::from_secs(60);
 
 const SCENE_EXTENSIONS: &[&str] = &["gltf", "glb", "obj", "toml"];
 
@@ -851,11 +855,11 @@ fn empty_files_and_directories() {
 }
 
 /// 2⁴⁰ bytes: declared sizes this large must be refused without being allocated (the test
-/// would abort or take far longer than [`MAX_LOAD`] otherwise).
+/// would abort on the allocation otherwise).
 const HUGE: u64 = 1 << 40;
 
 #[test]
-fn enormous_declared_sizes_are_refused_quickly() {
+fn enormous_declared_sizes_are_refused_without_allocating() {
     let dir = scratch("enormous");
     let bin = mesh_bin(&TRI, &[0, 1, 2]);
     let data = format!("data:application/octet-stream;base64,{}", base64(&bin));
@@ -915,7 +919,7 @@ fn enormous_declared_sizes_are_refused_quickly() {
 }
 
 #[test]
-fn a_million_vertices_without_faces_load_quickly() {
+fn a_million_vertices_without_faces_load() {
     let dir = scratch("million");
     let mut s = String::with_capacity(24_000_000);
     for i in 0..1_000_000u32 {
