@@ -124,7 +124,9 @@ impl RenderInfo {
             strategy: strategy_text(strategy),
             integrator: match strategy {
                 Strategy::Path { .. } => "path",
-                Strategy::Multi { .. } | Strategy::OneSample { .. } => "direct",
+                Strategy::Multi { .. } | Strategy::Optimal { .. } | Strategy::OneSample { .. } => {
+                    "direct"
+                }
             }
             .into(),
             render_time: 0.0,
@@ -235,6 +237,10 @@ pub fn strategy_text(strategy: Strategy) -> String {
             max_depth.map_or("unbounded".to_string(), |d| d.to_string()),
             roulette.start_depth
         ),
+        Strategy::Optimal {
+            light_samples,
+            bsdf_samples,
+        } => format!("multi Optimal {light_samples}+{bsdf_samples}"),
         Strategy::OneSample {
             weight,
             light_probability,

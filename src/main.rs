@@ -101,9 +101,11 @@ struct RenderArgs {
     /// BSDF samples per shading point (n_B); 0 is pure light sampling.
     #[arg(long, default_value_t = 1, value_parser = non_negative_u32, allow_negative_numbers = true)]
     bsdf_samples: u32,
-    /// MIS weight: balance, power, power:BETA, max, cutoff, cutoff:ALPHA, mean.
+    /// MIS weight: balance, power, power:BETA, max, cutoff, cutoff:ALPHA, mean, or optimal
+    /// (Kondapaneni et al. 2019: α per pixel from its earlier samples; direct integrator,
+    /// independent sampler).
     #[arg(long, default_value = "balance")]
-    mis: WeightKind,
+    mis: MisArg,
     /// One-sample MIS: choose light sampling with probability n_L/(n_L+n_B) per sample.
     #[arg(long)]
     one_sample: bool,
@@ -268,6 +270,36 @@ fn int_in(s: &str, min: u128, max: u128, what: &str) -> Result<u128, String> {
     }
 }
 
+/// `--mis`: a weight of Veach's family, or optimal MIS (its own strategy).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum MisArg {
+    Weight(WeightKind),
+    Optimal,
+}
+
+impl std::str::FromStr for MisArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "optimal" {
+            Ok(MisArg::Optimal)
+        } else {
+            s.parse::<WeightKind>()
+                .map(MisArg::Weight)
+                .map_err(|e| e.replace("or mean)", "mean or optimal)"))
+        }
+    }
+}
+
+impl MisArg {
+    /// The weight for the estimators that take one (optimal MIS is refused before this).
+    fn weight(self) -> WeightKind {
+        match self {
+            MisArg::Weight(w) => w,
+            MisArg::Optimal => WeightKind::Balance,
+        }
+    }
+}
+
 fn positive_u32(s: &str) -> Result<u32, String> {
     int_in(s, 1, u32::MAX.into(), "positive integer").map(|v| v as u32)
 }
@@ -397,14 +429,36 @@ fn render(args: RenderArgs) -> Result<()> {
     if args.light_samples == 0 && args.bsdf_samples == 0 {
         bail!("--light-samples and --bsdf-samples cannot both be 0");
     }
-    let strategy = if args.integrator == IntegratorArg::Path {
+    let optimal = args.mis == MisArg::Optimal;
+    if optimal && (args.integrator == IntegratorArg::Path || args.one_sample) {
+        bail!(
+            "--mis optimal is a weight of the direct, multi-sample estimator (not with --integrator path or --one-sample)"
+        );
+    }
+    if optimal && args.part.is_some() {
+        bail!(
+            "--mis optimal estimates α from each pixel's earlier samples, so a render cannot be split with --part"
+        );
+    }
+    // Optimal MIS draws independent samples (α must not depend on the points it weights).
+    let sampler = if optimal {
+        SamplerKind::Independent
+    } else {
+        args.sampler
+    };
+    let strategy = if optimal {
+        Strategy::Optimal {
+            light_samples: args.light_samples,
+            bsdf_samples: args.bsdf_samples,
+        }
+    } else if args.integrator == IntegratorArg::Path {
         if args.one_sample {
             bail!(
                 "--one-sample is a direct-lighting estimator; it cannot be combined with --integrator path"
             );
         }
         Strategy::Path {
-            weight: args.mis,
+            weight: args.mis.weight(),
             light_samples: args.light_samples,
             bsdf_samples: args.bsdf_samples,
             max_depth: args.max_depth.0,
@@ -417,12 +471,12 @@ fn render(args: RenderArgs) -> Result<()> {
         let (n_l, n_b) = (f64::from(args.light_samples), f64::from(args.bsdf_samples));
         let c = (n_l / (n_l + n_b)) as f32;
         Strategy::OneSample {
-            weight: args.mis,
+            weight: args.mis.weight(),
             light_probability: c,
         }
     } else {
         Strategy::Multi {
-            weight: args.mis,
+            weight: args.mis.weight(),
             light_samples: args.light_samples,
             bsdf_samples: args.bsdf_samples,
         }
@@ -446,13 +500,13 @@ fn render(args: RenderArgs) -> Result<()> {
             time_limit: None,
             seed: args.seed,
             pass_spp: 1,
-            sampler: args.sampler,
+            sampler,
             ..Default::default()
         };
         let r = replay_strategy(traced, camera, strategy, &settings, (x, y, sample));
         println!(
             "pixel ({x}, {y}) sample {sample}, seed {}, sampler {}, strategy {strategy:?}",
-            args.seed, args.sampler
+            args.seed, sampler
         );
         println!("camera ray: origin {} dir {}", r.origin, r.dir);
         match &r.hit {
@@ -504,7 +558,7 @@ fn render(args: RenderArgs) -> Result<()> {
         time_limit: args.time.map(Duration::from_secs_f64),
         seed: args.seed,
         pass_spp: 1,
-        sampler: args.sampler,
+        sampler,
         part: args.part.unwrap_or(Part::WHOLE),
         layers: film_layers(&args.aov),
     };
@@ -512,7 +566,7 @@ fn render(args: RenderArgs) -> Result<()> {
         .with_context(|| format!("{}: cannot read", args.scene.display()))?;
     let mut info = image_io::RenderInfo {
         scene_hash: image_io::file_hash(&scene_bytes),
-        sampler: args.sampler.to_string(),
+        sampler: sampler.to_string(),
         settings: format!(
             "camera {}; sky {:?}; env {:?}; triangle sampling {:?}",
             args.camera, args.sky, args.env, args.triangle_sampling
@@ -604,6 +658,10 @@ fn render(args: RenderArgs) -> Result<()> {
                 light_samples,
                 bsdf_samples,
                 ..
+            } => (light_samples + bsdf_samples) as f64,
+            Strategy::Optimal {
+                light_samples,
+                bsdf_samples,
             } => (light_samples + bsdf_samples) as f64,
             Strategy::OneSample { .. } => 1.0,
         };

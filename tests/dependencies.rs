@@ -36,7 +36,10 @@ fn normal_dependencies(args: &[&str]) -> BTreeSet<String> {
 fn assert_boundary(args: &[&str], must_have: &[&str], must_not_have: &[&str]) {
     let deps = normal_dependencies(args);
     for name in must_have {
-        assert!(deps.contains(*name), "{args:?}: expected {name} in {deps:?}");
+        assert!(
+            deps.contains(*name),
+            "{args:?}: expected {name} in {deps:?}"
+        );
     }
     let leaked: Vec<_> = must_not_have
         .iter()

@@ -1,6 +1,7 @@
 //! The direct-lighting estimators: the multi-sample MIS combination of light sampling and
 //! BSDF sampling (Veach & Guibas 1995, §3) and the one-sample model (§4).
 
+use crate::optimal::MisMoments;
 use crate::scene::DirectScene;
 use crate::shading::ShadingContext;
 use crate::technique::{PerTechnique, Technique, bsdf_technique_sample, light_technique_sample};
@@ -20,6 +21,10 @@ pub struct DirectEstimate {
     /// estimate of the whole integral by that technique alone (the BSDF technique misses delta
     /// lights, which it cannot sample).
     pub unweighted: PerTechnique<Vec3>,
+    /// The sample's moments of the optimal-MIS system (zero unless the weight asks for every
+    /// sample, [`MisWeight::NEEDS_ZERO_SAMPLES`]): what [`crate::render_optimal`] estimates α
+    /// from.
+    pub moments: MisMoments,
 }
 
 /// The multi-sample MIS estimator of direct illumination with `light_samples` light samples
@@ -61,31 +66,50 @@ impl<W: MisWeight> DirectLighting<W> {
         let mut out = DirectEstimate::default();
         let n = PerTechnique::new(self.light_samples as f32, self.bsdf_samples as f32);
         if !sc.sees_viewer() {
+            if W::NEEDS_ZERO_SAMPLES {
+                out.moments
+                    .add_empty(Technique::Light, self.light_samples, &n);
+                out.moments
+                    .add_empty(Technique::Bsdf, self.bsdf_samples, &n);
+            }
             return out;
         }
 
         for j in 0..self.light_samples {
             let Some(s) = light_technique_sample(scene, sc, sampler, j, self.light_samples) else {
+                if W::NEEDS_ZERO_SAMPLES {
+                    out.moments.add_empty(Technique::Light, 1, &n);
+                }
                 continue;
             };
-            if s.value == Vec3::ZERO {
+            if s.value == Vec3::ZERO && !W::NEEDS_ZERO_SAMPLES {
                 continue;
             }
-            let w = self.weight.weight(Technique::Light, &s.densities, &n);
-            out.weighted.light += s.value * (w / n.light);
+            // Equal to `s.densities` wherever `value` ≠ 0.
+            let d = s.shared_domain_densities();
+            out.weighted.light += self.weight.contribution(Technique::Light, s.value, &d, &n);
             out.unweighted.light += s.value / n.light;
+            if W::NEEDS_ZERO_SAMPLES {
+                out.moments.add_sample(Technique::Light, s.value, &d, &n);
+            }
         }
 
         for j in 0..self.bsdf_samples {
             let Some(s) = bsdf_technique_sample(scene, sc, sampler, j, self.bsdf_samples) else {
+                if W::NEEDS_ZERO_SAMPLES {
+                    out.moments.add_empty(Technique::Bsdf, 1, &n);
+                }
                 continue;
             };
-            if s.value == Vec3::ZERO {
+            if s.value == Vec3::ZERO && !W::NEEDS_ZERO_SAMPLES {
                 continue;
             }
-            let w = self.weight.weight(Technique::Bsdf, &s.densities, &n);
-            out.weighted.bsdf += s.value * (w / n.bsdf);
+            let d = s.densities;
+            out.weighted.bsdf += self.weight.contribution(Technique::Bsdf, s.value, &d, &n);
             out.unweighted.bsdf += s.value / n.bsdf;
+            if W::NEEDS_ZERO_SAMPLES {
+                out.moments.add_sample(Technique::Bsdf, s.value, &d, &n);
+            }
         }
         out.radiance = out.weighted.light + out.weighted.bsdf;
         out

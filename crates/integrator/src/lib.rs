@@ -73,6 +73,7 @@
 mod camera;
 mod estimator;
 mod film;
+pub mod optimal;
 mod path;
 mod render;
 mod scene;
@@ -83,10 +84,12 @@ mod weight;
 pub use camera::PinholeCamera;
 pub use estimator::{DirectEstimate, DirectLighting, OneSampleMis};
 pub use film::{Film, FilmError, FilmLayers, FilmSample, Layer, PixelCounts, PixelStats, fixed};
+pub use optimal::{MisMoments, OptimalWeight, solve_alpha};
 pub use path::{PathTracer, RussianRoulette};
 pub use render::{
-    DirectEstimator, Part, Progress, RenderSettings, SampleReplay, Strategy, WithEstimator, render,
-    render_strategy, render_with, replay_sample, replay_strategy,
+    AlphaMap, DirectEstimator, OPTIMAL_FIRST_ALPHA_SAMPLE, Part, Progress, RenderSettings,
+    SampleReplay, Strategy, WithEstimator, estimate_alpha, render, render_optimal, render_strategy,
+    render_with, replay_sample, replay_strategy,
 };
 pub use scene::{DirectScene, SurfaceHit, SurfaceMaterial};
 pub use shading::ShadingContext;

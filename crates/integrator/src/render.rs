@@ -3,9 +3,11 @@
 use crate::camera::PinholeCamera;
 use crate::estimator::{DirectEstimate, DirectLighting, OneSampleMis};
 use crate::film::{Film, FilmLayers, FilmSample};
+use crate::optimal::{MisMoments, OptimalWeight, solve_alpha};
 use crate::path::{PathTracer, RussianRoulette};
 use crate::scene::{DirectScene, SurfaceHit};
 use crate::shading::ShadingContext;
+use crate::technique::Technique;
 use crate::weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -172,6 +174,16 @@ pub enum Strategy {
         max_depth: Option<u32>,
         /// Russian roulette.
         roulette: RussianRoulette,
+    },
+    /// [`DirectLighting`] with optimal MIS weights ([`OptimalWeight`], Kondapaneni et al.
+    /// 2019): per pixel, α for each sample is solved from the moments of the pixel's earlier
+    /// samples ([`render_optimal`]). Drawn from the independent sampler whatever
+    /// [`RenderSettings::sampler`] says (see [`crate::optimal`] on why).
+    Optimal {
+        /// n_L.
+        light_samples: u32,
+        /// n_B.
+        bsdf_samples: u32,
     },
     /// [`OneSampleMis`], light technique chosen with probability `light_probability`.
     OneSample {
@@ -420,7 +432,10 @@ pub trait WithEstimator {
 
 impl Strategy {
     /// Calls `f.run` with the estimator this strategy names, dispatching by `match` on the
-    /// technique model and the weight (fifteen monomorphised instances in all).
+    /// technique model and the weight (sixteen monomorphised instances in all). For
+    /// [`Strategy::Optimal`] that is `DirectLighting<OptimalWeight>` with α = 0 (the balance
+    /// heuristic, with every sample evaluated): the per-pixel α of earlier samples is
+    /// [`render_optimal`]'s, which [`render_strategy`] and [`replay_strategy`] call instead.
     pub fn dispatch<F: WithEstimator>(self, f: F) -> F::Output {
         fn with_weight<F: WithEstimator, W: MisWeight>(
             strategy: Strategy,
@@ -456,11 +471,26 @@ impl Strategy {
                     weight,
                     light_probability,
                 }),
+                Strategy::Optimal { .. } => unreachable!("dispatched without a weight kind"),
             }
+        }
+        if let Strategy::Optimal {
+            light_samples,
+            bsdf_samples,
+        } = self
+        {
+            return f.run(&DirectLighting {
+                weight: OptimalWeight::default(),
+                light_samples,
+                bsdf_samples,
+            });
         }
         let (Strategy::Multi { weight, .. }
         | Strategy::Path { weight, .. }
-        | Strategy::OneSample { weight, .. }) = self;
+        | Strategy::OneSample { weight, .. }) = self
+        else {
+            unreachable!("handled above")
+        };
         match weight {
             WeightKind::Mean => with_weight(self, ArithmeticMean, f),
             WeightKind::Balance => with_weight(self, Balance, f),
@@ -480,6 +510,18 @@ pub fn render_strategy<S: DirectScene>(
     cancel: Option<&AtomicBool>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Film {
+    if let Strategy::Optimal {
+        light_samples,
+        bsdf_samples,
+    } = strategy
+    {
+        let estimator = DirectLighting {
+            weight: OptimalWeight::default(),
+            light_samples,
+            bsdf_samples,
+        };
+        return render_optimal(scene, camera, &estimator, settings, None, cancel, progress);
+    }
     struct Render<'a, S> {
         scene: &'a S,
         camera: &'a PinholeCamera,
@@ -517,6 +559,33 @@ pub fn replay_strategy<S: DirectScene>(
     settings: &RenderSettings,
     (x, y, sample): (u32, u32, u32),
 ) -> SampleReplay {
+    if let Strategy::Optimal {
+        light_samples,
+        bsdf_samples,
+    } = strategy
+    {
+        let estimator = DirectLighting {
+            weight: OptimalWeight::default(),
+            light_samples,
+            bsdf_samples,
+        };
+        let settings = RenderSettings {
+            sampler: SamplerKind::Independent,
+            ..*settings
+        };
+        // α of sample s comes from the pixel's samples before it: recompute them.
+        let mut moments = MisMoments::default();
+        let first = settings.part.samples(settings.spp).start;
+        for s in first..sample {
+            let e = optimal_estimator(&estimator, &moments, s - first);
+            let r = pixel_sample::<IndependentSampler, _, _>(scene, camera, &e, &settings, x, y, s);
+            add_replay_moments(&mut moments, &r, &estimator);
+        }
+        let e = optimal_estimator(&estimator, &moments, sample.saturating_sub(first));
+        return pixel_sample::<IndependentSampler, _, _>(
+            scene, camera, &e, &settings, x, y, sample,
+        );
+    }
     struct Replay<'a, S> {
         scene: &'a S,
         camera: &'a PinholeCamera,
@@ -536,4 +605,193 @@ pub fn replay_strategy<S: DirectScene>(
         settings,
         at: (x, y, sample),
     })
+}
+
+/// Pixel samples before this index use α = 0 (balance): the moments of fewer samples are too
+/// noisy for α to help (any α is unbiased; this only avoids wasted variance).
+pub const OPTIMAL_FIRST_ALPHA_SAMPLE: u32 = 4;
+
+/// Per-pixel α: fixed (e.g. from a converged pilot, the "oracle" α) or, with `None` in
+/// [`render_optimal`], from each pixel's earlier samples.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AlphaMap {
+    /// Width of the image in pixels.
+    pub width: u32,
+    /// One weight per pixel, row-major.
+    pub weights: Vec<OptimalWeight>,
+}
+
+/// The estimator for pixel sample `s` given the pixel's moments of its earlier samples.
+#[inline]
+fn optimal_estimator(
+    base: &DirectLighting<OptimalWeight>,
+    moments: &MisMoments,
+    s: u32,
+) -> DirectLighting<OptimalWeight> {
+    DirectLighting {
+        weight: if s >= OPTIMAL_FIRST_ALPHA_SAMPLE {
+            solve_alpha(moments)
+        } else {
+            OptimalWeight::default()
+        },
+        ..*base
+    }
+}
+
+/// Adds one pixel sample's moments; a camera ray that hit nothing drew no technique sample,
+/// which counts as every technique's "no sample" point.
+#[inline]
+fn add_replay_moments(
+    moments: &mut MisMoments,
+    r: &SampleReplay,
+    e: &DirectLighting<OptimalWeight>,
+) {
+    if r.hit.is_some() {
+        moments.merge(&r.direct.moments);
+    } else {
+        let n = crate::technique::PerTechnique::new(e.light_samples as f32, e.bsdf_samples as f32);
+        moments.add_empty(Technique::Light, e.light_samples, &n);
+        moments.add_empty(Technique::Bsdf, e.bsdf_samples, &n);
+    }
+}
+
+/// Renders with optimal MIS weights ([`OptimalWeight`]; Kondapaneni et al. 2019). With
+/// `alpha = None`, pixel sample s of a pixel uses α solved from the moments of the pixel's
+/// samples before s ([`solve_alpha`]; α = 0 before [`OPTIMAL_FIRST_ALPHA_SAMPLE`]); with a map,
+/// every sample of a pixel uses the map's α. Samples come from the independent sampler
+/// (`settings.sampler` is ignored), so α never depends on the points it weights and the
+/// estimate is unbiased. The image is a pure function of the settings as for [`render`] (each
+/// pixel's samples are taken in order, whatever the pass size or thread count), except that a
+/// split into parts ([`RenderSettings::part`]) estimates α within each part, so merged parts
+/// are unbiased but not bitwise the whole render.
+pub fn render_optimal<S: DirectScene>(
+    scene: &S,
+    camera: &PinholeCamera,
+    estimator: &DirectLighting<OptimalWeight>,
+    settings: &RenderSettings,
+    alpha: Option<&AlphaMap>,
+    cancel: Option<&AtomicBool>,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Film {
+    let start = Instant::now();
+    let (w, h) = (settings.width.max(1), settings.height.max(1));
+    let settings = RenderSettings {
+        width: w,
+        height: h,
+        sampler: SamplerKind::Independent,
+        ..*settings
+    };
+    struct OptimalTile {
+        tile: Tile,
+        moments: Vec<MisMoments>,
+    }
+    let mut tiles: Vec<OptimalTile> = Vec::new();
+    for y0 in (0..h).step_by(TILE as usize) {
+        for x0 in (0..w).step_by(TILE as usize) {
+            let (tw, th) = (TILE.min(w - x0), TILE.min(h - y0));
+            tiles.push(OptimalTile {
+                tile: Tile {
+                    x0,
+                    y0,
+                    w: tw,
+                    h: th,
+                    film: Film::new(tw, th, 0, settings.layers),
+                },
+                moments: vec![MisMoments::default(); (tw * th) as usize],
+            });
+        }
+    }
+    let range = settings.part.samples(settings.spp);
+    let total = range.len() as u64 * w as u64 * h as u64;
+    let done = AtomicU64::new(0);
+    let pass = settings.pass_spp.max(1);
+    let mut next = range.start;
+    while next < range.end {
+        let s1 = next.saturating_add(pass).min(range.end);
+        tiles.par_iter_mut().for_each(|ot| {
+            let tile = &mut ot.tile;
+            for j in 0..tile.h {
+                for i in 0..tile.w {
+                    let index = (j * tile.w + i) as usize;
+                    let (px, py) = (tile.x0 + i, tile.y0 + j);
+                    for s in next..s1 {
+                        let e = match alpha {
+                            Some(map) => {
+                                let k = (py as usize) * map.width as usize + px as usize;
+                                DirectLighting {
+                                    weight: map.weights.get(k).copied().unwrap_or_default(),
+                                    ..*estimator
+                                }
+                            }
+                            None => {
+                                optimal_estimator(estimator, &ot.moments[index], s - range.start)
+                            }
+                        };
+                        let r = pixel_sample::<IndependentSampler, _, _>(
+                            scene, camera, &e, &settings, px, py, s,
+                        );
+                        add_replay_moments(&mut ot.moments[index], &r, estimator);
+                        tile.film.accumulate(index, &r.film_sample());
+                    }
+                }
+            }
+            let n = (s1 - next) as u64 * (tile.w * tile.h) as u64;
+            let samples_done = done.fetch_add(n, Ordering::Relaxed) + n;
+            progress(Progress {
+                samples_done,
+                samples_total: total,
+                elapsed: start.elapsed(),
+            });
+        });
+        next = s1;
+        let out_of_time = settings.time_limit.is_some_and(|t| start.elapsed() >= t);
+        let cancelled = cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+        if out_of_time || cancelled {
+            break;
+        }
+    }
+    let mut film = Film::new(w, h, range.start, settings.layers);
+    for ot in &tiles {
+        film.blit(&ot.tile.film, ot.tile.x0, ot.tile.y0);
+    }
+    film.spp = next - range.start;
+    film
+}
+
+/// Estimates each pixel's α from `settings.spp` samples of `estimator` (its moments only; the
+/// image is not kept): the pilot (or, with many samples, the "oracle") α for
+/// [`render_optimal`]. Use a different seed from the render's, so that the α map is
+/// independent of the samples it will weight.
+pub fn estimate_alpha<S: DirectScene>(
+    scene: &S,
+    camera: &PinholeCamera,
+    estimator: &DirectLighting<OptimalWeight>,
+    settings: &RenderSettings,
+) -> AlphaMap {
+    let (w, h) = (settings.width.max(1), settings.height.max(1));
+    let settings = RenderSettings {
+        width: w,
+        height: h,
+        sampler: SamplerKind::Independent,
+        ..*settings
+    };
+    let base = DirectLighting {
+        weight: OptimalWeight::default(),
+        ..*estimator
+    };
+    let weights = (0..w * h)
+        .into_par_iter()
+        .map(|k| {
+            let (x, y) = (k % w, k / w);
+            let mut m = MisMoments::default();
+            for s in 0..settings.spp {
+                let r = pixel_sample::<IndependentSampler, _, _>(
+                    scene, camera, &base, &settings, x, y, s,
+                );
+                add_replay_moments(&mut m, &r, &base);
+            }
+            solve_alpha(&m)
+        })
+        .collect();
+    AlphaMap { width: w, weights }
 }

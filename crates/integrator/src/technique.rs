@@ -108,6 +108,31 @@ pub struct LightTechniqueSample {
     pub value: Vec3,
     /// The densities of `wi` under both techniques (p_B is computed even when `value` is 0).
     pub densities: Densities,
+    /// Whether the BSDF technique can produce this sample: `wi` leaves above the geometric
+    /// horizon (the BSDF technique traces no ray below it) and the point on the light is
+    /// unoccluded, so that a BSDF ray along `wi` reaches this very point. Computed whenever
+    /// `value` ≠ 0 or p_B(wi) > 0 (a shadow ray is traced for it even when f = 0).
+    pub bsdf_reaches: bool,
+}
+
+impl LightTechniqueSample {
+    /// The densities of this sample as a point of the domain the two techniques share: pairs
+    /// (light, point on it) that the light technique draws, and the first surfaces that BSDF
+    /// rays reach. At an occluded point, or one below the geometric horizon, the BSDF technique's
+    /// density is 0 (its ray would end elsewhere). For the weights of Veach's family this
+    /// changes nothing (such samples have f = 0); for optimal MIS, whose control variate needs
+    /// every pᵢ to integrate to 1 over that domain, it is the density to use.
+    #[inline]
+    pub fn shared_domain_densities(&self) -> Densities {
+        Densities {
+            light: self.densities.light,
+            bsdf: if self.bsdf_reaches {
+                self.densities.bsdf
+            } else {
+                PdfSolidAngle(0.0)
+            },
+        }
+    }
 }
 
 /// One sample of the BSDF technique.
@@ -165,8 +190,12 @@ pub fn light_technique_sample<S: DirectScene, R: Sampler>(
         light: index,
         value: Vec3::ZERO,
         densities,
+        bsdf_reaches: false,
     };
-    if f_cos == Vec3::ZERO || ls.li == Vec3::ZERO {
+    // f_cos ≠ 0 implies wi above the geometric horizon.
+    let contributes = f_cos != Vec3::ZERO && ls.li != Vec3::ZERO;
+    let bsdf_could_reach = ls.wi.dot(sc.ng) > 0.0 && p_b.value() > 0.0;
+    if !(contributes || bsdf_could_reach) {
         return Some(out);
     }
     let occluded = if ls.distance.is_finite() {
@@ -176,7 +205,8 @@ pub fn light_technique_sample<S: DirectScene, R: Sampler>(
     } else {
         scene.occluded(offset_ray_origin(sc.p, sc.ng, ls.wi), ls.wi, f32::INFINITY)
     };
-    if !occluded {
+    out.bsdf_reaches = !occluded && ls.wi.dot(sc.ng) > 0.0;
+    if contributes && !occluded {
         out.value = match light_pdf {
             LightPdf::Delta => f_cos * ls.li / pmf,
             LightPdf::SolidAngle(p_l) => f_cos * ls.li / p_l.value(),

@@ -21,16 +21,41 @@
 //! value at every vertex with that vertex's densities and counts.
 
 use crate::technique::{Densities, PerTechnique, Technique};
+use glam::Vec3;
 #[cfg(doc)]
 use veach_lights::LightPdf;
 #[cfg(doc)]
 use veach_sampling::PdfSolidAngle;
 
 /// A multiple-importance-sampling weighting function.
+///
+/// The estimators ask each sample's share of the estimate through
+/// [`MisWeight::contribution`], which for the weights of Veach's family is
+/// `wᵢ(x) f(x) / (nᵢ pᵢ(x))` (its default). Weights outside that form — the optimal weights
+/// of Kondapaneni et al. 2019 ([`crate::OptimalWeight`]), which depend on f(x) itself and add a
+/// control variate — override it, and ask for the samples of value 0 as well
+/// ([`MisWeight::NEEDS_ZERO_SAMPLES`]).
 pub trait MisWeight: Copy + Send + Sync {
+    /// Whether samples with f(x) = 0 can contribute (they never do under `wᵢ f / (nᵢ pᵢ)`,
+    /// so the estimators skip them unless this is set).
+    const NEEDS_ZERO_SAMPLES: bool = false;
+
     /// The weight of technique `technique` at a sample it drew, whose densities under both
     /// techniques are `densities`, with sample counts (or one-sample probabilities) `n`.
     fn weight(&self, technique: Technique, densities: &Densities, n: &PerTechnique<f32>) -> f32;
+
+    /// The share of the estimate of one sample drawn by `technique`, whose unweighted value is
+    /// `value = f(x)/pᵢ(x)` (or `f/pmf` for a delta light): `wᵢ(x) · value / nᵢ`.
+    #[inline]
+    fn contribution(
+        &self,
+        technique: Technique,
+        value: Vec3,
+        densities: &Densities,
+        n: &PerTechnique<f32>,
+    ) -> Vec3 {
+        value * (self.weight(technique, densities, n) / n[technique])
+    }
 }
 
 /// The index of a technique in the `q` and `n` arrays of the `*_q` functions.

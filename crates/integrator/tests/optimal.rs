@@ -1,0 +1,532 @@
+//! Optimal MIS (Kondapaneni et al. 2019): unbiased for any α against closed forms, including
+//! occluded light samples and delta lights; negative twins that the same tests reject (an
+//! estimator that takes the occluded samples' densities in the direction domain, and one that
+//! adds Σα once but drops the samples of value 0); and a 1-D two-technique integrand where the
+//! optimal estimator's variance is known in closed form (zero when f is a combination of the
+//! densities) and never above balance's.
+
+mod common;
+
+use common::{TestScene, lum};
+use glam::{DVec3, Vec3};
+use veach_bsdf::Lambert;
+use veach_integrator::{
+    AlphaMap, DirectEstimate, DirectEstimator, DirectLighting, DirectScene, MisMoments, MisWeight,
+    OptimalWeight, PerTechnique, PinholeCamera, RenderSettings, ShadingContext, Strategy,
+    Technique, WeightKind, bsdf_technique_sample, light_technique_sample, render_optimal,
+    render_strategy, render_with, solve_alpha,
+};
+use veach_lights::{LightPdf, PointLight, TriangleSampling};
+use veach_sampling::stats::{z_threshold, z_two_sided};
+use veach_sampling::{IndependentSampler, PdfSolidAngle, Sampler, SamplerKind};
+
+const RHO: f32 = 0.5;
+/// Every z-test of this file, for the Šidák correction.
+const COMPARISONS: usize = 12;
+const SPP: u32 = 40_000;
+
+fn plane_scene() -> TestScene {
+    let mut scene = TestScene::new(vec![
+        Lambert::new(Vec3::ZERO).into(),
+        Lambert::new(Vec3::splat(RHO)).into(),
+    ]);
+    scene.add_rect(Vec3::ZERO, Vec3::X * 100.0, Vec3::Y * 100.0, 1);
+    scene
+}
+
+/// E at the origin (normal +z) from a uniformly emitting polygon (Lambert's formula; Arvo
+/// 1995).
+fn polygon_irradiance(vertices: &[Vec3], le: f64) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..vertices.len() {
+        let a = vertices[i].as_dvec3().normalize();
+        let b = vertices[(i + 1) % vertices.len()].as_dvec3().normalize();
+        let theta = a.dot(b).clamp(-1.0, 1.0).acos();
+        sum += theta * DVec3::Z.dot(a.cross(b).normalize());
+    }
+    (0.5 * le * sum).abs()
+}
+
+fn square(half: f32, z: f32) -> [Vec3; 4] {
+    [
+        Vec3::new(-half, -half, z),
+        Vec3::new(-half, half, z),
+        Vec3::new(half, half, z),
+        Vec3::new(half, -half, z),
+    ]
+}
+
+/// A one-sided square light (half-size 0.5, at z = 2, facing down) over the diffuse plane,
+/// partly hidden from the origin by a black square (half-size 0.1) at z = 1, whose shadow on
+/// the light's plane is the square of half-size 0.2. Radiance at the origin:
+/// ρ/π (E(light) − E(shadow)).
+fn occluded_quad_scene() -> (TestScene, f64) {
+    let le = 2.0f32;
+    let mut scene = plane_scene();
+    scene.add_quad_light(
+        Vec3::new(-0.5, -0.5, 2.0),
+        Vec3::Y,
+        Vec3::X,
+        Vec3::splat(le),
+        TriangleSampling::Area,
+    );
+    scene.add_rect(Vec3::new(0.0, 0.0, 1.0), Vec3::X * 0.1, Vec3::Y * 0.1, 0);
+    let scene = scene.finish();
+    let e = polygon_irradiance(&square(0.5, 2.0), le as f64)
+        - polygon_irradiance(&square(0.2, 2.0), le as f64);
+    (scene, RHO as f64 / std::f64::consts::PI * e)
+}
+
+/// A point light beside a sphere light (the light technique's selection pmf < 1, and the
+/// point light's samples are atoms that the BSDF technique cannot draw).
+fn point_and_sphere_scene() -> (TestScene, f64) {
+    let mut scene = plane_scene();
+    let (pos, intensity) = (Vec3::new(1.0, 0.5, 2.0), 5.0f32);
+    scene.add_light(PointLight::new(pos, Vec3::splat(intensity), None).into());
+    let (r, h, le) = (0.5f32, 2.0f32, 3.0f32);
+    scene.add_sphere_light(Vec3::new(0.0, 0.0, h), r, Vec3::splat(le));
+    let scene = scene.finish();
+    let d = pos.as_dvec3().length();
+    let point = RHO as f64 / std::f64::consts::PI * intensity as f64 * (pos.z as f64 / d) / (d * d);
+    let sphere = (RHO * le * (r * r) / (h * h)) as f64;
+    (scene, point + sphere)
+}
+
+fn camera(eye: Vec3) -> PinholeCamera {
+    PinholeCamera::look_at(eye, Vec3::ZERO, Vec3::Z, 1e-5).unwrap()
+}
+
+fn settings(seed: u64, spp: u32) -> RenderSettings {
+    RenderSettings {
+        sampler: SamplerKind::Independent,
+        width: 1,
+        height: 1,
+        spp,
+        seed,
+        ..Default::default()
+    }
+}
+
+const ESTIMATOR: DirectLighting<OptimalWeight> = DirectLighting {
+    weight: OptimalWeight {
+        alpha: PerTechnique {
+            light: Vec3::ZERO,
+            bsdf: Vec3::ZERO,
+        },
+    },
+    light_samples: 2,
+    bsdf_samples: 1,
+};
+
+/// A fixed α, far from the optimum, in units of the exact value: any α must be unbiased, and
+/// a large one makes a wrong density show.
+fn fixed_alpha(exact: f64) -> AlphaMap {
+    let x = exact as f32;
+    AlphaMap {
+        width: 1,
+        weights: vec![OptimalWeight {
+            alpha: PerTechnique::new(Vec3::splat(-2.0 * x), Vec3::splat(3.0 * x)),
+        }],
+    }
+}
+
+/// (mean, standard error) of the luminance of the single pixel.
+fn stats(film: &veach_integrator::Film) -> (f64, f64) {
+    let p = film.pixel(0, 0);
+    assert_eq!(p.nonfinite, 0);
+    (lum(p.mean), lum(p.variance_of_mean()).sqrt())
+}
+
+fn deviation(name: &str, (mean, se): (f64, f64), exact: f64) -> f64 {
+    let dev = z_two_sided(mean - exact, se, 1e-5 * exact);
+    println!("{name}: {mean:.6} ± {se:.6} vs exact {exact:.6} ({dev:.2} s.e.)");
+    dev
+}
+
+fn check_unbiased(name: &str, scene: &TestScene, eye: Vec3, exact: f64, seed: u64) {
+    let z = z_threshold(0.01, COMPARISONS);
+    let cam = camera(eye);
+    let progressive = render_strategy(
+        scene,
+        &cam,
+        Strategy::Optimal {
+            light_samples: 1,
+            bsdf_samples: 1,
+        },
+        &settings(seed, SPP),
+        None,
+        &|_| {},
+    );
+    let dev = deviation(
+        &format!("{name} / optimal, progressive α"),
+        stats(&progressive),
+        exact,
+    );
+    assert!(
+        dev < z,
+        "{name}: progressive optimal MIS is biased ({dev:.2} s.e.)"
+    );
+    let alpha = fixed_alpha(exact);
+    let fixed = render_optimal(
+        scene,
+        &cam,
+        &ESTIMATOR,
+        &settings(seed + 1, SPP),
+        Some(&alpha),
+        None,
+        &|_| {},
+    );
+    let dev = deviation(&format!("{name} / optimal, fixed α"), stats(&fixed), exact);
+    assert!(
+        dev < z,
+        "{name}: optimal MIS with a fixed α is biased ({dev:.2} s.e.)"
+    );
+}
+
+#[test]
+fn optimal_mis_is_unbiased_under_an_occluder() {
+    let (scene, exact) = occluded_quad_scene();
+    check_unbiased("occluded quad", &scene, Vec3::new(3.0, 1.0, 2.0), exact, 11);
+}
+
+#[test]
+fn optimal_mis_is_unbiased_with_a_delta_light_beside_an_area_light() {
+    let (scene, exact) = point_and_sphere_scene();
+    check_unbiased(
+        "point + sphere",
+        &scene,
+        Vec3::new(-3.0, 0.0, 3.0),
+        exact,
+        21,
+    );
+}
+
+/// Negative twin 1: optimal weights with the light samples' densities in the direction domain
+/// (p_B of an occluded light sample taken as the BSDF's density of its direction, as the
+/// weights of Veach's family may): the Σₖ αₖ pₖ term no longer integrates to Σ α.
+#[derive(Clone, Copy)]
+struct DirectionDomain(OptimalWeight);
+
+impl DirectEstimator for DirectionDomain {
+    fn estimate<S: DirectScene, R: Sampler>(
+        &self,
+        scene: &S,
+        sc: &ShadingContext,
+        sampler: &mut R,
+    ) -> DirectEstimate {
+        let mut out = DirectEstimate::default();
+        let n = PerTechnique::new(1.0, 1.0);
+        if !sc.sees_viewer() {
+            return out;
+        }
+        if let Some(s) = light_technique_sample(scene, sc, sampler, 0, 1) {
+            out.radiance += self
+                .0
+                .contribution(Technique::Light, s.value, &s.densities, &n);
+        }
+        if let Some(s) = bsdf_technique_sample(scene, sc, sampler, 0, 1) {
+            out.radiance += self
+                .0
+                .contribution(Technique::Bsdf, s.value, &s.densities, &n);
+        }
+        out
+    }
+}
+
+/// Negative twin 2: Σ α added once per estimate, the residual summed only over samples with
+/// f ≠ 0 (the others dropped as if they were `None`): biased by Σₖ αₖ (1 − ∫ₖₑₚₜ pₖ).
+#[derive(Clone, Copy)]
+struct DropsZeroSamples(OptimalWeight);
+
+impl DirectEstimator for DropsZeroSamples {
+    fn estimate<S: DirectScene, R: Sampler>(
+        &self,
+        scene: &S,
+        sc: &ShadingContext,
+        sampler: &mut R,
+    ) -> DirectEstimate {
+        let mut out = DirectEstimate::default();
+        if !sc.sees_viewer() {
+            return out;
+        }
+        let a = self.0.alpha;
+        out.radiance = a.light + a.bsdf;
+        let residual = |t: Technique, value: Vec3, p_l: f32, p_b: f32| {
+            let s = p_l + p_b;
+            let own = if t == Technique::Light { p_l } else { p_b };
+            value * (own / s) - a.light * (p_l / s) - a.bsdf * (p_b / s)
+        };
+        if let Some(s) = light_technique_sample(scene, sc, sampler, 0, 1) {
+            if s.value != Vec3::ZERO {
+                let d = s.shared_domain_densities();
+                let LightPdf::SolidAngle(p_l) = d.light else {
+                    unreachable!("no delta light in this scene")
+                };
+                out.radiance += residual(Technique::Light, s.value, p_l.value(), d.bsdf.value());
+            }
+        }
+        if let Some(s) = bsdf_technique_sample(scene, sc, sampler, 0, 1) {
+            if s.value != Vec3::ZERO {
+                let LightPdf::SolidAngle(p_l) = s.densities.light else {
+                    unreachable!()
+                };
+                out.radiance += residual(
+                    Technique::Bsdf,
+                    s.value,
+                    p_l.value(),
+                    s.densities.bsdf.value(),
+                );
+            }
+        }
+        out
+    }
+}
+
+#[test]
+fn the_unbiasedness_test_rejects_wrong_domains_and_dropped_samples() {
+    let z = z_threshold(0.01, COMPARISONS);
+    let (scene, exact) = occluded_quad_scene();
+    let cam = camera(Vec3::new(3.0, 1.0, 2.0));
+    let alpha = fixed_alpha(exact).weights[0];
+    let twin = render_with::<IndependentSampler, _, _>(
+        &scene,
+        &cam,
+        &DirectionDomain(alpha),
+        &settings(31, SPP),
+        None,
+        &|_| {},
+    );
+    let dev = deviation("direction-domain densities (twin)", stats(&twin), exact);
+    assert!(
+        dev > z,
+        "the test cannot see direction-domain densities ({dev:.2} s.e.)"
+    );
+    let twin = render_with::<IndependentSampler, _, _>(
+        &scene,
+        &cam,
+        &DropsZeroSamples(alpha),
+        &settings(32, SPP),
+        None,
+        &|_| {},
+    );
+    let dev = deviation("zero samples dropped (twin)", stats(&twin), exact);
+    assert!(
+        dev > z,
+        "the test cannot see dropped samples ({dev:.2} s.e.)"
+    );
+    // The twins' α = 0 members are balance, and unbiased: the failures above are the α terms'.
+    let twin = render_with::<IndependentSampler, _, _>(
+        &scene,
+        &cam,
+        &DropsZeroSamples(OptimalWeight::default()),
+        &settings(33, SPP),
+        None,
+        &|_| {},
+    );
+    let dev = deviation("zero samples dropped, α = 0", stats(&twin), exact);
+    assert!(
+        dev < z,
+        "balance through the twin is biased ({dev:.2} s.e.)"
+    );
+}
+
+#[test]
+fn progressive_optimal_renders_do_not_depend_on_pass_size_or_threads() {
+    let (scene, _) = occluded_quad_scene();
+    let cam = PinholeCamera::look_at(Vec3::new(3.0, 1.0, 2.0), Vec3::ZERO, Vec3::Z, 0.6).unwrap();
+    let strategy = Strategy::Optimal {
+        light_samples: 2,
+        bsdf_samples: 1,
+    };
+    let base = RenderSettings {
+        width: 24,
+        height: 16,
+        spp: 24,
+        seed: 5,
+        pass_spp: 24,
+        ..Default::default()
+    };
+    let a = render_strategy(&scene, &cam, strategy, &base, None, &|_| {});
+    let small = RenderSettings {
+        pass_spp: 5,
+        ..base
+    };
+    let b = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| render_strategy(&scene, &cam, strategy, &small, None, &|_| {}));
+    assert_eq!(a.mean(), b.mean());
+    // The replay of one sample is that sample as rendered (α from the samples before it).
+    let r = veach_integrator::replay_strategy(&scene, &cam, strategy, &base, (7, 9, 17));
+    let alone = render_strategy(
+        &scene,
+        &cam,
+        strategy,
+        &RenderSettings { spp: 18, ..base },
+        None,
+        &|_| {},
+    );
+    let sum17 = render_strategy(
+        &scene,
+        &cam,
+        strategy,
+        &RenderSettings { spp: 17, ..base },
+        None,
+        &|_| {},
+    );
+    let (p18, p17) = (alone.pixel(7, 9), sum17.pixel(7, 9));
+    let last = p18.mean * 18.0 - p17.mean * 17.0;
+    let replayed = r.emitted + r.direct.radiance;
+    assert!(
+        (last - replayed).abs().max_element() < 1e-4 * (1.0 + replayed.abs().max_element()),
+        "replay {replayed} vs rendered {last}"
+    );
+}
+
+/// The 1-D integrand: techniques p₁(x) = 1 and p₂(x) = 2x on [0, 1], one sample each. A and b
+/// by the midpoint rule (n cells), then the exact variance of one estimate
+/// `V = Var_{X~p₁} c₁(X) + Var_{Y~p₂} c₂(Y)` with `cₜ = αₜ + (f − α·p)/(p₁ + p₂)`.
+fn one_d(f: impl Fn(f64) -> f64, alpha: Option<(f64, f64)>) -> (f64, f64, (f64, f64)) {
+    let cells = 20_000;
+    let n = PerTechnique::new(1.0f32, 1.0);
+    let dens = |x: f64| Densities1D(1.0, 2.0 * x);
+    // A and b through MisMoments, exactly as the renderer accumulates them (weighting each
+    // cell by its probability under the mixture, so that Σ over cells is the integral).
+    let mut m = MisMoments::default();
+    for k in 0..cells {
+        let x = (k as f64 + 0.5) / cells as f64;
+        let Densities1D(p1, p2) = dens(x);
+        let mix = p1 + p2;
+        let d = to_densities(p1, p2);
+        // One "sample" at x from the mixture, in the balance estimator of ∫h: h(x)/mix · mix dx.
+        let mut cell = MisMoments::default();
+        cell.add_sample(Technique::Light, Vec3::splat((f(x) / p1) as f32), &d, &n);
+        let scale = mix / cells as f64;
+        m.a_ll += cell.a_ll * scale;
+        m.a_lb += cell.a_lb * scale;
+        m.a_bb += cell.a_bb * scale;
+        m.b_l += cell.b_l * scale;
+        m.b_b += cell.b_b * scale;
+    }
+    let w = match alpha {
+        Some((a1, a2)) => OptimalWeight {
+            alpha: PerTechnique::new(Vec3::splat(a1 as f32), Vec3::splat(a2 as f32)),
+        },
+        None => solve_alpha(&m),
+    };
+    let (mut e1, mut e1s, mut e2, mut e2s) = (0.0, 0.0, 0.0, 0.0);
+    for k in 0..cells {
+        let x = (k as f64 + 0.5) / cells as f64;
+        let Densities1D(p1, p2) = dens(x);
+        let d = to_densities(p1, p2);
+        let c1 = w
+            .contribution(Technique::Light, Vec3::splat((f(x) / p1) as f32), &d, &n)
+            .x as f64;
+        let c2 = if p2 > 0.0 {
+            w.contribution(Technique::Bsdf, Vec3::splat((f(x) / p2) as f32), &d, &n)
+                .x as f64
+        } else {
+            0.0
+        };
+        let dx = 1.0 / cells as f64;
+        e1 += c1 * p1 * dx;
+        e1s += c1 * c1 * p1 * dx;
+        e2 += c2 * p2 * dx;
+        e2s += c2 * c2 * p2 * dx;
+    }
+    (
+        e1 + e2,
+        (e1s - e1 * e1) + (e2s - e2 * e2),
+        (w.alpha.light.x as f64, w.alpha.bsdf.x as f64),
+    )
+}
+
+struct Densities1D(f64, f64);
+
+fn to_densities(p1: f64, p2: f64) -> veach_integrator::Densities {
+    veach_integrator::Densities {
+        light: LightPdf::SolidAngle(PdfSolidAngle(p1 as f32)),
+        bsdf: PdfSolidAngle(p2 as f32),
+    }
+}
+
+#[test]
+fn optimal_variance_on_a_one_dimensional_integrand_is_known_and_below_balance() {
+    // f = 0.3 p₁ + 0.7 p₂: α = (0.3, 0.7) and zero variance; balance's is not zero.
+    let f = |x: f64| 0.3 + 1.4 * x;
+    let (mean, var, (a1, a2)) = one_d(f, None);
+    let (bal_mean, bal_var, _) = one_d(f, Some((0.0, 0.0)));
+    println!(
+        "linear: optimal mean {mean} var {var:e} α ({a1}, {a2}); balance mean {bal_mean} var {bal_var:e}"
+    );
+    assert!((mean - 1.0).abs() < 1e-4 && (bal_mean - 1.0).abs() < 1e-4);
+    assert!(
+        (a1 - 0.3).abs() < 1e-3 && (a2 - 0.7).abs() < 1e-3,
+        "α ({a1}, {a2})"
+    );
+    assert!(var.abs() < 1e-8, "{var}");
+    assert!(bal_var > 1e-3, "{bal_var}");
+    // f = x³ (no combination of 1 and 2x): optimal below balance, and below any other α.
+    let f = |x: f64| x * x * x;
+    let (mean, var, (a1, a2)) = one_d(f, None);
+    let (_, bal_var, _) = one_d(f, Some((0.0, 0.0)));
+    println!("cubic: optimal var {var:e} α ({a1}, {a2}); balance var {bal_var:e}");
+    assert!((mean - 0.25).abs() < 1e-4);
+    assert!(var < bal_var, "{var} vs {bal_var}");
+    for (d1, d2) in [(0.02, 0.0), (-0.02, 0.0), (0.0, 0.02), (0.0, -0.02)] {
+        let (_, v, _) = one_d(f, Some((a1 + d1, a2 + d2)));
+        assert!(v > var, "α moved by ({d1}, {d2}): {v} ≤ {var}");
+    }
+}
+
+#[test]
+fn moments_of_a_pixel_give_the_alpha_of_its_integrand() {
+    // Under a uniform sky over a Lambert plane f = L ρ cos/π = L ρ p_B: the optimal α is
+    // (0, Lρ) and every estimate is exact, whatever the light technique draws.
+    let le = 0.8f32;
+    let mut scene = plane_scene();
+    scene.add_light(veach_lights::ConstantEnvironment::new(Vec3::splat(le), 200.0).into());
+    let scene = scene.finish();
+    let cam = camera(Vec3::new(2.0, 0.5, 3.0));
+    let s = settings(3, 256);
+    let alpha = veach_integrator::estimate_alpha(&scene, &cam, &ESTIMATOR, &s);
+    let a = alpha.weights[0].alpha;
+    println!("α_L {} α_B {}", a.light, a.bsdf);
+    assert!(a.light.abs().max_element() < 1e-3, "{}", a.light);
+    assert!(
+        (a.bsdf - Vec3::splat(le * RHO)).abs().max_element() < 1e-3,
+        "{}",
+        a.bsdf
+    );
+    let film = render_optimal(
+        &scene,
+        &cam,
+        &ESTIMATOR,
+        &settings(4, 64),
+        Some(&alpha),
+        None,
+        &|_| {},
+    );
+    let p = film.pixel(0, 0);
+    let exact = (le * RHO) as f64;
+    assert!(
+        (lum(p.mean) - exact).abs() < 1e-4 * exact,
+        "{}",
+        lum(p.mean)
+    );
+    assert!(lum(p.variance()) < 1e-8, "variance {}", lum(p.variance()));
+    let balance = render_strategy(
+        &scene,
+        &cam,
+        Strategy::Multi {
+            weight: WeightKind::Balance,
+            light_samples: 1,
+            bsdf_samples: 1,
+        },
+        &settings(4, 64),
+        None,
+        &|_| {},
+    );
+    assert!(lum(balance.pixel(0, 0).variance()) > 1e-4);
+}
