@@ -222,3 +222,53 @@ fn ctrl_c_stops_after_the_pass_and_writes_what_was_rendered() {
     // The summary reports how many whole passes were rendered: fewer than asked.
     assert!(!stderr.contains(" 1000000 spp"), "{stderr}");
 }
+
+#[test]
+fn optimal_mis_renders_with_independent_samples_and_refuses_what_it_cannot_do() {
+    let dir = scratch("cli-optimal");
+    let out_path = dir.join("optimal.exr");
+    let scene = asset("veach-mis/scene.toml");
+    let common = [
+        "--width", "32", "--height", "18", "--spp", "8", "--mis", "optimal",
+    ];
+    let out = veach()
+        .args(["render", &scene])
+        .args(common)
+        .arg("-o")
+        .arg(&out_path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let attrs = veach::image_io::read_exr_channels(&out_path)
+        .unwrap()
+        .attributes;
+    assert_eq!(attrs["veach.sampler"], "independent");
+    assert_eq!(attrs["veach.strategy"], "multi Optimal 1+1");
+    let img = veach::image_io::read_exr(&out_path).unwrap();
+    assert!(img.pixels.iter().all(|p| p.is_finite()));
+    for (extra, needle) in [
+        (&["--integrator", "path"][..], "--integrator path"),
+        (&["--one-sample"][..], "--one-sample"),
+        (&["--part", "0/2"][..], "--part"),
+    ] {
+        let out = veach()
+            .args(["render", &scene])
+            .args(common)
+            .args(extra)
+            .arg("-o")
+            .arg(dir.join("refused.exr"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{extra:?} accepted");
+        assert!(
+            stderr.contains(needle) && stderr.contains("optimal"),
+            "{stderr}"
+        );
+    }
+    assert!(!dir.join("refused.exr").exists());
+}
