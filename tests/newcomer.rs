@@ -507,30 +507,42 @@ fn info_and_compare_print_sensibly() {
         lights.ends_with("power of the finite ones: 0 W") && !lights.contains("-0"),
         "{out}"
     );
-    // One warning (Box.glb has no light): singular, listed once (not also on stderr).
+    // Box.glb has no light: the lighting line says so once, and the loader's no-light
+    // warning, which that line answers, is not repeated ("0 warnings").
     let out = veach().args(["info", &khronos(BOX)]).output().unwrap();
+    let (o, e) = (text(&out.stdout), text(&out.stderr));
+    assert!(o.contains(", 0 warnings\n"), "{o}");
+    assert!(o.contains("lighting: the file has no light"), "{o}");
+    assert_eq!((o.clone() + &e).matches("no light").count(), 1, "{o}{e}");
+    // One warning (an orthographic camera): singular, listed once (not also on stderr).
+    let out = veach()
+        .args(["info", &khronos("Cameras/glTF/Cameras.gltf")])
+        .output()
+        .unwrap();
     let (o, e) = (text(&out.stdout), text(&out.stderr));
     assert!(
         o.contains(", 1 warning\n") && !o.contains("1 warnings"),
         "{o}"
     );
     assert_eq!(
-        (o.clone() + &e).matches("no light source").count(),
-        1,
-        "{o}{e}"
-    );
-    // Two: plural, each once.
-    let out = veach()
-        .args(["info", &khronos("Cameras/glTF/Cameras.gltf")])
-        .output()
-        .unwrap();
-    let (o, e) = (text(&out.stdout), text(&out.stderr));
-    assert!(o.contains(", 2 warnings\n"), "{o}");
-    assert_eq!(
         (o.clone() + &e).matches("orthographic").count(),
         1,
         "{o}{e}"
     );
+    // Four: plural, each once.
+    let out = veach()
+        .args([
+            "info",
+            &khronos("MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf"),
+        ])
+        .output()
+        .unwrap();
+    let (o, e) = (text(&out.stdout), text(&out.stderr));
+    assert!(o.contains(", 4 warnings\n"), "{o}");
+    for kind in ["Points", "Lines", "LineLoop", "LineStrip"] {
+        let needle = format!("{kind} primitives are skipped");
+        assert_eq!((o.clone() + &e).matches(&needle).count(), 1, "{o}{e}");
+    }
 
     let dir = scratch("newcomer-compare");
     let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
