@@ -1,5 +1,5 @@
 //! Loading equirectangular environment maps (`.hdr`, `.exr`): round trips, orientation of the
-//! file's rows, every kind of bad input (each error names the file), (the TOML `[environment]` table is not ported to the schema yet)
+//! file's rows, every kind of bad input (each error names the file), the TOML `[environment]`
 //! table, [`LoadOptions::environment`], and the committed `assets/env/sky.hdr`.
 
 use std::path::{Path, PathBuf};
@@ -8,7 +8,7 @@ use glam::Vec3;
 use image::Rgb;
 use image::codecs::hdr::HdrEncoder;
 use veach_scene::{
-    EnvironmentOptions, Light, LoadOptions, SceneError, load_environment_map, load_toml_str,
+    EnvironmentOptions, Light, LoadOptions, SceneError, load, load_environment_map, load_toml_str,
     read_environment_image,
 };
 
@@ -230,6 +230,116 @@ fn env_lights(lights: &[Light]) -> Vec<&Light> {
 }
 
 #[test]
+fn toml_environment_table() {
+    let d = temp_dir("toml");
+    std::fs::create_dir_all(d.join("maps")).unwrap();
+    write_hdr(&d.join("maps/sky.hdr"), 16, 8, pattern);
+    let src = format!(
+        "{QUAD}\n[environment]\nfile = \"maps/sky.hdr\"\nrotation_deg = 90\nintensity = 0.5\n"
+    );
+    std::fs::write(d.join("scene.toml"), &src).unwrap();
+    // A scene lit only by its environment map is not an error; the file is relative to the
+    // TOML file, not to the current directory.
+    let scene = load(&d.join("scene.toml"), &LoadOptions::default()).unwrap();
+    let envs = env_lights(&scene.lights);
+    assert_eq!(envs.len(), 1, "{:?}", scene.lights);
+    let Light::EnvironmentMap(m) = envs[0] else {
+        panic!("{:?}", envs[0])
+    };
+    assert_eq!(m.rotation_degrees(), 90.0);
+    // pattern(0, 0) = (1, 0.5, 8) (RGBE keeps 8 exactly), times the intensity 0.5.
+    assert!((m.texel(0, 0).z - 4.0).abs() < 0.05, "{}", m.texel(0, 0));
+    assert!((m.texel(0, 0).x - 0.5).abs() < 0.01, "{}", m.texel(0, 0));
+    assert!(
+        scene.summary().contains("environment 1"),
+        "{}",
+        scene.summary()
+    );
+    // The defaults: no rotation, intensity 1.
+    let src = format!("{QUAD}\n[environment]\nfile = \"maps/sky.hdr\"\n");
+    let scene = load_toml_str(&src, Some(&d), "scene.toml", &LoadOptions::default()).unwrap();
+    let Light::EnvironmentMap(m) = env_lights(&scene.lights)[0] else {
+        panic!()
+    };
+    assert_eq!(m.rotation_degrees(), 0.0);
+    assert!((m.texel(0, 0).z - 8.0).abs() < 0.1, "{}", m.texel(0, 0));
+
+    // Errors at the offending line: unknown key, missing file key, bad values.
+    let cases = [
+        (
+            "[environment]\nfile = \"maps/sky.hdr\"\nrotation = 90\n",
+            "unknown key `rotation`",
+        ),
+        ("[environment]\nrotation_deg = 90\n", "`file`"),
+        (
+            "[environment]\nfile = \"maps/sky.hdr\"\nintensity = -1\n",
+            "intensity",
+        ),
+        (
+            "[environment]\nfile = \"maps/sky.hdr\"\nrotation_deg = inf\n",
+            "rotation_deg",
+        ),
+        (
+            "[environment]\nfile = \"maps/sky.hdr\"\nintensity = nan\n",
+            "intensity",
+        ),
+        ("[environment]\nfile = 3\n", "file"),
+    ];
+    for (table, what) in cases {
+        let src = format!("{QUAD}\n{table}");
+        let e = load_toml_str(&src, Some(&d), "scene.toml", &LoadOptions::default()).unwrap_err();
+        let s = e.to_string();
+        println!("{s}");
+        assert!(matches!(e, SceneError::Toml { .. }), "{s}");
+        assert!(s.contains(what), "{table}: {s}");
+    }
+    // A missing file: an error at the `file` value of the TOML file, naming the image.
+    let src = format!("{QUAD}\n[environment]\nfile = \"maps/nope.hdr\"\n");
+    let e = load_toml_str(&src, Some(&d), "scene.toml", &LoadOptions::default()).unwrap_err();
+    let s = e.to_string();
+    println!("{s}");
+    assert!(matches!(e, SceneError::Toml { line: 14, .. }), "{s}");
+    assert!(
+        s.contains(&d.join("maps/nope.hdr").display().to_string()),
+        "{s}"
+    );
+    // Bad images named by the TOML table: not 2:1, NaN and negative texels, not an image.
+    write_hdr(&d.join("maps/square.hdr"), 8, 8, pattern);
+    for (name, why) in [("nan", f32::NAN), ("neg", -1.0)] {
+        write_exr(&d.join(format!("maps/{name}.exr")), 16, 8, |x, y| {
+            if (x, y) == (3, 2) {
+                [why, 0.0, 0.0]
+            } else {
+                pattern(x, y)
+            }
+        });
+    }
+    std::fs::write(d.join("maps/garbage.hdr"), b"not an image").unwrap();
+    for (name, what) in [
+        ("square.hdr", "2:1"),
+        ("nan.exr", "NaN"),
+        ("neg.exr", "negative"),
+        ("garbage.hdr", "cannot decode"),
+    ] {
+        let src = format!("{QUAD}\n[environment]\nfile = \"maps/{name}\"\n");
+        let e = load_toml_str(&src, Some(&d), "scene.toml", &LoadOptions::default()).unwrap_err();
+        let s = error_text(e, &d.join("maps").join(name));
+        println!("{s}");
+        assert!(s.contains(what), "{name}: {s}");
+    }
+    // A sky and an environment map in one file: an error.
+    let src = format!(
+        "{QUAD}\n[[lights]]\ntype = \"sky\"\nradiance = [1, 1, 1]\n\n[environment]\nfile = \"maps/sky.hdr\"\n"
+    );
+    let e = load_toml_str(&src, Some(&d), "scene.toml", &LoadOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("only one environment"), "{e}");
+    // Without a base directory the file cannot be resolved.
+    let src = format!("{QUAD}\n[environment]\nfile = \"maps/sky.hdr\"\n");
+    let e = load_toml_str(&src, None, "scene.toml", &LoadOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("base directory"), "{e}");
+}
+
+#[test]
 fn load_options_environment() {
     let d = temp_dir("options");
     write_hdr(&d.join("a.hdr"), 16, 8, |_, _| [1.0, 1.0, 1.0]);
@@ -253,8 +363,20 @@ fn load_options_environment() {
         (m.rotation_degrees(), m.texel(2, 2)),
         (-30.0, Vec3::splat(3.0))
     );
-    // It replaces the file's skies, with a warning.
-    let src = format!("{QUAD}\n[[lights]]\ntype = \"sky\"\nradiance = [1, 1, 1]\n");
+    // It replaces the file's [environment] and skies, with a warning; the table's file is not
+    // read then (a missing one is no error).
+    let src = format!(
+        "{QUAD}\n[[lights]]\ntype = \"sky\"\nradiance = [1, 1, 1]\n\n[environment]\nfile = \"a.hdr\"\n"
+    );
+    let missing = format!("{QUAD}\n[environment]\nfile = \"missing.hdr\"\nintensity = 7\n");
+    let scene = load_toml_str(&missing, Some(&d), "scene.toml", &with_env("b.hdr")).unwrap();
+    let Light::EnvironmentMap(m) = env_lights(&scene.lights)[0] else {
+        panic!()
+    };
+    assert_eq!(
+        (m.rotation_degrees(), m.texel(0, 0)),
+        (-30.0, Vec3::splat(6.0))
+    );
     let scene = load_toml_str(&src, Some(&d), "scene.toml", &with_env("b.hdr")).unwrap();
     let envs = env_lights(&scene.lights);
     assert_eq!(envs.len(), 1, "{:?}", scene.lights);

@@ -36,6 +36,16 @@ fn mesh_dir() -> &'static Path {
             std::fs::write(&tmp, obj).unwrap();
             std::fs::rename(&tmp, dir.join(name)).unwrap();
         }
+        // Two different 2:1 environment maps, for `file` keys whose example is an `.hdr`.
+        for (name, c) in [("a.hdr", 1.0f32), ("b.hdr", 2.0)] {
+            let tmp = dir.join(format!("{name}.{}", std::process::id()));
+            let pixels = vec![image::Rgb([c, 0.5 * c, 0.25 * c]); 8 * 4];
+            let file = std::fs::File::create(&tmp).unwrap();
+            image::codecs::hdr::HdrEncoder::new(std::io::BufWriter::new(file))
+                .encode(&pixels, 8, 4)
+                .unwrap();
+            std::fs::rename(&tmp, dir.join(name)).unwrap();
+        }
         dir
     })
 }
@@ -65,13 +75,23 @@ fn array(v: &[f32]) -> String {
     format!("[{}]", items.join(", "))
 }
 
+/// The extension of the files of a `file` key, from its example: `hdr` for environment
+/// maps, else `obj` (mesh files).
+fn file_ext(key: &Key) -> &'static str {
+    if key.example.ends_with(".hdr\"") {
+        "hdr"
+    } else {
+        "obj"
+    }
+}
+
 /// A valid value of `key` as TOML: its example, or (`variant`) a different valid one.
 fn sample(key: &Key, variant: bool) -> String {
     let ex = key.example;
     if !variant {
         return match key.kind {
             Kind::Material => "\"m\"".to_owned(),
-            Kind::File => "\"a.obj\"".to_owned(),
+            Kind::File => format!("\"a.{}\"", file_ext(key)),
             Kind::Table(t) => inline_table(t, None, false),
             _ => ex.to_owned(),
         };
@@ -106,7 +126,7 @@ fn sample(key: &Key, variant: bool) -> String {
         Kind::Size => zip(&[0.5, 0.75], |a, b| a * b),
         Kind::Bool => format!("{}", !ex.parse::<bool>().unwrap()),
         Kind::Material => "\"n\"".to_owned(),
-        Kind::File => "\"b.obj\"".to_owned(),
+        Kind::File => format!("\"b.{}\"", file_ext(key)),
         Kind::Table(t) => inline_table(t, None, true),
         _ => panic!("a kind this test does not know: {:?}", key.kind),
     }

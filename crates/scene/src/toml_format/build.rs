@@ -446,3 +446,39 @@ pub(crate) fn quad_light(ctx: &mut Ctx, b: &mut Builder, t: &Item) -> Result<(),
     push_quad(b, c, e1, e2, m, l, two_sided);
     Ok(())
 }
+
+// ---- environment ----------------------------------------------------------------------------
+
+/// `[environment]`: the map's file, resolved against the TOML file's directory, with its
+/// rotation and intensity. The image is read when the scene is built (the light needs the
+/// scene's radius), unless the command line's `--env` ([`crate::LoadOptions::environment`])
+/// replaces it; its errors name the image file. A file that cannot be found is reported here
+/// already, at the `file` value (not when `--env` replaces the table: it is not read then).
+pub(crate) fn environment(ctx: &mut Ctx, b: &mut Builder, t: &Item) -> Result<(), SceneError> {
+    let (file, file_span) = t
+        .text("file")
+        .ok_or_else(|| ctx.at(t.span.clone(), format!("{} needs `file`", t.label)))?;
+    let dir = ctx.base_dir.ok_or_else(|| {
+        ctx.at(
+            file_span.clone(),
+            "environment files cannot be resolved without a base directory",
+        )
+    })?;
+    let path = dir.join(file);
+    let replaced = b.options.environment.is_some();
+    if let (false, Err(e)) = (replaced, std::fs::metadata(&path)) {
+        return Err(ctx.at(
+            file_span,
+            format!(
+                "cannot read environment map `{file}` ({}): {e}",
+                path.display()
+            ),
+        ));
+    }
+    b.environment_map = Some(crate::EnvironmentOptions {
+        file: path,
+        rotation_degrees: t.req(ctx, "rotation_deg")?,
+        intensity: t.req(ctx, "intensity")?,
+    });
+    Ok(())
+}

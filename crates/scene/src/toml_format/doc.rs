@@ -179,8 +179,13 @@ pub fn reference_markdown() -> String {
     let _ = writeln!(
         out,
         "A veach scene file is a [TOML](https://toml.io) file (extension `.toml`) with up to \
-         four sections: {}. veach also reads glTF 2.0 and Wavefront OBJ files directly; a TOML \
+         {} sections: {}. veach also reads glTF 2.0 and Wavefront OBJ files directly; a TOML \
          file is the way to combine them, place them, light them and choose the camera.\n",
+        [
+            "no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine"
+        ]
+        .get(SECTIONS.len())
+        .map_or_else(|| SECTIONS.len().to_string(), |w| (*w).to_owned()),
         code_list(headers.iter().map(String::as_str), "and")
     );
     out.push_str(

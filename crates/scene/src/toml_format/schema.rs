@@ -1030,6 +1030,52 @@ pub static SECTIONS: &[Section] = &[
             },
         ],
     },
+    Section {
+        name: "environment",
+        layout: Layout::Table,
+        doc: "Optional: an equirectangular (latitude-longitude, 2:1) `.hdr` or `.exr` image \
+              lighting the scene from infinity, importance sampled by its luminance times \
+              sin θ. Direction convention (three.js and Blender's): the image's centre column \
+              looks along +X, its left and right edges along −X, its top row straight up \
+              (+Y), the column a quarter of the width right of the centre along +Z (see \
+              `veach_lights::EnvironmentMap`). At most one environment lights a scene: a file \
+              with both `[environment]` and a `[[lights]]` sky is an error, and the command \
+              line's `--env` replaces this table (with a warning), its `--env-rotation` and \
+              `--env-intensity` then applying to the command line's map. The file is read \
+              when the scene is built; a missing or unreadable file, one that is not 2:1, or \
+              one holding a NaN, infinite or negative texel is an error naming it.",
+        types: &[Type {
+            name: "",
+            doc: "",
+            keys: &[
+                key(
+                    "file",
+                    Kind::File,
+                    REQ,
+                    "The `.hdr` (Radiance RGBE) or `.exr` (OpenEXR, its first layer's R, G, B) \
+                     image, relative to the directory of this TOML file.",
+                    "\"../env/sky.hdr\"",
+                ),
+                key(
+                    "rotation_deg",
+                    Kind::Number(Interval::ANY),
+                    num(0.0),
+                    "Rotation of the map about +Y, degrees, counter-clockwise seen from above \
+                     (right-handed): 90 turns the image's centre from +X to −Z.",
+                    "90",
+                ),
+                key(
+                    "intensity",
+                    Kind::Number(Interval::NON_NEGATIVE),
+                    num(1.0),
+                    "Scale of every texel's radiance.",
+                    "0.5",
+                ),
+            ],
+            rules: &[],
+            build: Some(build::environment),
+        }],
+    },
 ];
 
 #[cfg(test)]
