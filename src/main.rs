@@ -169,14 +169,22 @@ struct RenderArgs {
     #[arg(long, default_value = "sobol")]
     sampler: SamplerKind,
     /// An equirectangular (2:1) .hdr or .exr environment map lighting the scene from infinity
-    /// (image centre along +X, top row up; see `veach_lights::EnvironmentMap`).
+    /// (image centre along +X, top row up; see `veach_lights::EnvironmentMap`). Added to a
+    /// scene without an environment; it replaces a TOML file's `[environment]` and the file's
+    /// skies, with a warning (the replaced table's file is not read).
     #[arg(long)]
     env: Option<PathBuf>,
-    /// Rotation of the environment map about +Y, in degrees.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    /// Rotation of --env's map about +Y, in degrees (a TOML `[environment]` has its own
+    /// `rotation_deg`).
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        allow_negative_numbers = true,
+        requires = "env"
+    )]
     env_rotation: f32,
-    /// Scale of the environment map's radiance.
-    #[arg(long, default_value_t = 1.0)]
+    /// Scale of --env's map's radiance (a TOML `[environment]` has its own `intensity`).
+    #[arg(long, default_value_t = 1.0, requires = "env")]
     env_intensity: f32,
 }
 

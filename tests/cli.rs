@@ -222,3 +222,92 @@ fn ctrl_c_stops_after_the_pass_and_writes_what_was_rendered() {
     // The summary reports how many whole passes were rendered: fewer than asked.
     assert!(!stderr.contains(" 1000000 spp"), "{stderr}");
 }
+
+/// Writes a `w × h` OpenEXR image of constant radiance `c`.
+fn write_constant_exr(path: &std::path::Path, w: usize, h: usize, c: f32) {
+    use exr::prelude::*;
+    Image::from_channels((w, h), SpecificChannels::rgb(|_: Vec2<usize>| (c, c, c)))
+        .write()
+        .to_file(path)
+        .unwrap();
+}
+
+/// `--env` against a TOML file's `[environment]`: the table lights the scene; `--env` replaces
+/// it (with a warning, and the table's file unread), its `--env-intensity` applying to the
+/// command line's map; `--env-intensity` without `--env` is refused. A scene of nothing but the
+/// environment, so that every camera ray escapes and each pixel is the map's constant radiance.
+#[test]
+fn env_flag_replaces_the_toml_environment() {
+    let dir = scratch("cli-env");
+    std::fs::create_dir_all(dir.join("maps")).unwrap();
+    write_constant_exr(&dir.join("maps/one.exr"), 16, 8, 1.0);
+    write_constant_exr(&dir.join("four.exr"), 16, 8, 4.0);
+    let scene = dir.join("env.toml");
+    let camera = "[camera]\neye = [0, 0, 0]\ntarget = [1, 0, 0]\n\n";
+    std::fs::write(
+        &scene,
+        format!("{camera}[environment]\nfile = \"maps/one.exr\"\nintensity = 0.5\n"),
+    )
+    .unwrap();
+    let render = |extra: &[&str]| {
+        let exr = dir.join("out.exr");
+        let _ = std::fs::remove_file(&exr);
+        let out = veach()
+            .arg("render")
+            .arg(&scene)
+            .args(["--width", "8", "--height", "4", "--spp", "1", "-q", "-o"])
+            .arg(&exr)
+            .args(extra)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        if !out.status.success() {
+            return (None, stderr);
+        }
+        let img = veach::image_io::read_exr(&exr).unwrap();
+        let mean = img.pixels.iter().map(|p| p.x as f64).sum::<f64>() / img.pixels.len() as f64;
+        (Some(mean), stderr)
+    };
+    // The file's own table: 1 × its intensity 0.5, the map relative to the TOML file.
+    let (mean, stderr) = render(&[]);
+    assert_eq!(mean, Some(0.5), "{stderr}");
+    // --env replaces it; --env-intensity scales --env's map, not the table's.
+    let four = dir.join("four.exr");
+    let four = four.to_str().unwrap();
+    let (mean, stderr) = render(&["--env", four]);
+    assert_eq!(mean, Some(4.0), "{stderr}");
+    assert!(
+        stderr.contains("replaces the scene's own environment"),
+        "{stderr}"
+    );
+    let (mean, stderr) = render(&["--env", four, "--env-intensity", "0.25"]);
+    assert_eq!(mean, Some(1.0), "{stderr}");
+    // A table whose map is missing: an error at its line naming the map, unless --env
+    // replaces the table.
+    std::fs::write(
+        &scene,
+        format!("{camera}[environment]\nfile = \"maps/gone.exr\"\n"),
+    )
+    .unwrap();
+    let (mean, stderr) = render(&[]);
+    assert_eq!(mean, None);
+    assert!(
+        stderr.contains("env.toml:6:8") && stderr.contains("gone.exr"),
+        "{stderr}"
+    );
+    let (mean, stderr) = render(&["--env", four]);
+    assert_eq!(mean, Some(4.0), "{stderr}");
+    // --env-intensity or --env-rotation alone would silently do nothing: refused (on a scene
+    // that renders without them).
+    std::fs::write(
+        &scene,
+        format!("{camera}[environment]\nfile = \"maps/one.exr\"\n"),
+    )
+    .unwrap();
+    assert_eq!(render(&[]).0, Some(1.0));
+    for flag in ["--env-intensity", "--env-rotation"] {
+        let (mean, stderr) = render(&[flag, "2"]);
+        assert_eq!(mean, None, "{flag}");
+        assert!(stderr.contains("--env <ENV>"), "{flag}: {stderr}");
+    }
+}
