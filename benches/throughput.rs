@@ -21,7 +21,8 @@
 //! A positional filter (criterion's) also selects the sections that run: a section runs if its
 //! name starts with the filter or the filter starts with its name (`rays` runs both ray
 //! sections, `bsdf/ward` runs the BSDF section, whose criterion benchmarks are then filtered).
-//! Sections: `build`, `rays_sphere`, `rays_camera`, `bsdf`, `lights`, `render`. With
+//! Sections: `build`, `rays_sphere`, `rays_camera`, `bsdf`, `lights`, `render`,
+//! `render_path`. With
 //! `--test` (criterion's smoke test) the explicit timings, the file export and Embree are
 //! skipped.
 //!
@@ -129,6 +130,25 @@
 //! Reported as pixel samples/s (camera ray + one direct-lighting estimate of 1+1 samples) and
 //! as direct-lighting samples/s (twice that, the count `examples/lecture_figure.rs` uses), and
 //! the 2-thread / 1-thread ratio.
+//!
+//! ## `render_path`: paths/s and path vertices/s of the path tracer
+//! `veach::integrator::render` of `assets/cornell-box/scene.toml` (McGuire's
+//! `CornellBox-Original.obj`, its camera), `PATH_SIZE`² pixels, `PATH_SPP` spp, `PathTracer
+//! { Balance, 1 light and 1 BSDF sample per vertex, max_depth None (unbounded),
+//! RussianRoulette::default() (from depth 3, survival min(0.95, max β)) }`, the independent
+//! sampler, seed 0, `pass_spp = 1`, on 1 and 2 threads as for `render`. Counted, not estimated:
+//! the same render is run once (untimed) through a `DirectScene` wrapper that counts
+//! `intersect` calls, those that hit, and `occluded` calls; every pixel sample has its own
+//! random stream, so the timed renders trace exactly these paths. A **path** is one pixel
+//! sample (its camera ray and everything after it); a **vertex** is a surface point a path
+//! reaches — a closest-hit ray (the camera ray or a BSDF-sampled continuation) that hits;
+//! rays that escape the box and shadow rays are not vertices. At each vertex but the last the
+//! path tracer does next-event estimation (at most one shadow ray: none when the light sample
+//! carries nothing, e.g. the light is behind the surface) and one BSDF sample (one closest-hit
+//! ray, which is also the next segment); the last vertex is the one whose emission was found
+//! before Russian roulette ended the path (or whose BSDF ray escaped). Reported:
+//! vertices per path, and paths/s, vertices/s and rays/s (closest-hit + shadow) per wall
+//! second and per CPU-second.
 
 use criterion::Criterion;
 use measure::{Report, loadavg, out_dir};
@@ -145,6 +165,9 @@ pub(crate) const WIDTH: u32 = 320;
 pub(crate) const HEIGHT: u32 = 180;
 /// Samples per pixel of one end-to-end render.
 pub(crate) const RENDER_SPP: u32 = 8;
+/// Image side (square) and samples per pixel of the path-traced Cornell box render.
+pub(crate) const PATH_SIZE: u32 = 128;
+pub(crate) const PATH_SPP: u32 = 4;
 /// Inputs per BSDF / light micro-benchmark.
 pub(crate) const MICRO_N: usize = 4096;
 /// Runs of each explicit measurement (the best is reported).
@@ -166,7 +189,7 @@ mod workloads;
 use bvh::{bench_build, bench_rays_camera, bench_rays_sphere};
 use calls::{bench_bsdf, bench_lights};
 use embree::run_embree;
-use renderer::bench_render;
+use renderer::{bench_render, bench_render_path};
 use workloads::uv_sphere;
 
 fn main() {
@@ -211,6 +234,9 @@ fn main() {
     }
     if runs("render") {
         bench_render(&mut c, &mut rep);
+    }
+    if runs("render_path") {
+        bench_render_path(&mut c, &mut rep);
     }
     if rep.explicit {
         let dir = out_dir();
