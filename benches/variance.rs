@@ -5,6 +5,7 @@
 //!                                           #   ~6 min once the references are cached)
 //! cargo bench --bench variance -- --quick   # a small one (~40 s, ~15 s cached)
 //! cargo bench --bench variance -- --fresh   # re-render the cached references too
+//! cargo bench --bench variance -- --quick --path-only   # only the path-traced rows
 //! ```
 //!
 //! The harness is our own (`harness = false`); criterion-style flags that cargo passes
@@ -108,7 +109,17 @@
 //! `variance-regions.png` (veach-mis's reference above its region masks, 4× enlarged) and
 //! `variance-table.md`.
 //! A full run copies the charts, the masks and the table into `docs/`.
+//!
+//! ## Path tracing (`variance/path.rs`)
+//!
+//! After the direct-lighting workload, the Cornell box is rendered by the path tracer
+//! (unbounded, MIS balance / power / BSDF only / next-event estimation only at every vertex)
+//! at the same resolution, seeds and spp (up to 64), against Mitsuba 3's converged path-traced
+//! reference `benches/mitsuba/cornell-mitsuba-ref.exr`: `variance-path.csv` and
+//! `variance-path.md` (see that module). `--path-only` runs only these rows.
 
+#[path = "variance/path.rs"]
+mod path;
 #[path = "variance/plot.rs"]
 mod plot;
 #[path = "variance/regions.rs"]
@@ -298,6 +309,8 @@ struct Options {
     quick: bool,
     fresh: bool,
     png_text: bool,
+    /// Only the path-traced rows (`variance/path.rs`).
+    path_only: bool,
 }
 
 fn parse_options() -> Option<Options> {
@@ -305,19 +318,22 @@ fn parse_options() -> Option<Options> {
         quick: false,
         fresh: false,
         png_text: true,
+        path_only: false,
     };
     for arg in std::env::args().skip(1) {
         match arg.as_str() {
             "--quick" => o.quick = true,
             "--fresh" => o.fresh = true,
             "--no-png-text" => o.png_text = false,
+            "--path-only" => o.path_only = true,
             "--bench" => {}
             "-h" | "--help" => {
                 println!(
                     "usage: cargo bench --bench variance [-- --quick] [--fresh] [--no-png-text]\n\
                      --quick        small workload (< 1 min on 2 cores)\n\
                      --fresh        re-render the cached references\n\
-                     --no-png-text  draw the PNG charts without text (no font needed)"
+                     --no-png-text  draw the PNG charts without text (no font needed)\n\
+                     --path-only    only the path-traced Cornell box rows"
                 );
                 return None;
             }
@@ -789,6 +805,25 @@ fn main() -> Result<()> {
         rayon::current_num_threads(),
         out.display()
     );
+    if options.path_only {
+        path::run(
+            budget.cornell_size,
+            &budget.spp_sequence(),
+            budget.seeds,
+            &out,
+        )?;
+        if !options.quick {
+            for name in path::DOC_FILES {
+                std::fs::copy(out.join(name), root().join("docs").join(name))?;
+            }
+        }
+        println!(
+            "done in {:.1} s (load average {load_before} -> {})",
+            start.elapsed().as_secs_f64(),
+            load_average()
+        );
+        return Ok(());
+    }
     let cache = Cache {
         dir: &cache_dir,
         fresh: options.fresh,
@@ -809,7 +844,16 @@ fn main() -> Result<()> {
         reference_seconds: cache.seconds.get(),
     };
     report::write_all(&results, &run, &out, options.png_text)?;
+    path::run(
+        budget.cornell_size,
+        &budget.spp_sequence(),
+        budget.seeds,
+        &out,
+    )?;
     if !options.quick {
+        for name in path::DOC_FILES {
+            std::fs::copy(out.join(name), root().join("docs").join(name))?;
+        }
         let docs = root().join("docs");
         std::fs::create_dir_all(&docs)?;
         for name in report::DOC_FILES {
