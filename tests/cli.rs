@@ -271,6 +271,7 @@ fn optimal_mis_renders_with_independent_samples_and_refuses_what_it_cannot_do() 
         );
     }
     assert!(!dir.join("refused.exr").exists());
+}
 
 /// Writes a `w × h` OpenEXR image of constant radiance `c`.
 fn write_constant_exr(path: &std::path::Path, w: usize, h: usize, c: f32) {
