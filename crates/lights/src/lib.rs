@@ -63,6 +63,7 @@
 mod directional;
 mod environment;
 mod environment_map;
+pub mod light_bvh;
 mod point;
 mod sampler;
 mod sphere;
@@ -72,8 +73,9 @@ mod triangle;
 pub use directional::DirectionalLight;
 pub use environment::ConstantEnvironment;
 pub use environment_map::{EnvironmentMap, EnvironmentMapError};
+pub use light_bvh::{LightBounds, LightBvh};
 pub use point::PointLight;
-pub use sampler::LightSampler;
+pub use sampler::{LightSampler, LightSelection, ParseLightSelectionError};
 pub use sphere::{SPHERE_INSIDE_TOLERANCE, SphereLight};
 pub use spot::SpotLight;
 pub use triangle::{
@@ -90,8 +92,9 @@ pub use veach_sampling::luminance;
 pub struct ShadingPoint {
     /// Position of the receiver.
     pub p: Vec3,
-    /// Geometric normal of the receiver (unit), for techniques that want it; may be
-    /// [`Vec3::ZERO`]. None of the techniques of this crate currently use it.
+    /// Geometric normal of the receiver (unit), flipped to the side it reflects on; may be
+    /// [`Vec3::ZERO`] (no horizon). The light techniques do not use it; the light BVH
+    /// ([`LightSampler::bvh`]) gives probability 0 to lights entirely below its horizon.
     pub n: Vec3,
 }
 

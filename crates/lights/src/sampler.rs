@@ -1,7 +1,69 @@
 //! Choosing one light among many.
 
-use crate::Light;
+use crate::light_bvh::LightBvh;
+use crate::{Light, ShadingPoint};
+use std::fmt;
+use std::str::FromStr;
 use veach_sampling::AliasTable;
+
+/// Which light-selection distribution a [`LightSampler`] is (`veach render --light-sampler`).
+///
+/// | name      | P(l)                                                   | knows the point |
+/// |-----------|--------------------------------------------------------|-----------------|
+/// | `uniform` | `1/n`                                                  | no              |
+/// | `power`   | `Φ_l / Σ Φ` ([`Light::power`])                         | no              |
+/// | `bvh`     | the light BVH's importance product ([`crate::light_bvh`]) | yes          |
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum LightSelection {
+    /// Every light with probability `1/n`.
+    Uniform,
+    /// Proportional to power.
+    #[default]
+    Power,
+    /// The light BVH of Conty Estevez & Kulla 2018.
+    Bvh,
+}
+
+impl LightSelection {
+    /// Every selection, in the order of the table above.
+    pub const ALL: [LightSelection; 3] = [
+        LightSelection::Uniform,
+        LightSelection::Power,
+        LightSelection::Bvh,
+    ];
+
+    /// The name used on the command line and in reports.
+    pub const fn name(self) -> &'static str {
+        match self {
+            LightSelection::Uniform => "uniform",
+            LightSelection::Power => "power",
+            LightSelection::Bvh => "bvh",
+        }
+    }
+}
+
+impl fmt::Display for LightSelection {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A light-selection name that is none of [`LightSelection::ALL`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown light sampler `{0}` (expected one of: uniform, power, bvh)")]
+pub struct ParseLightSelectionError(pub String);
+
+impl FromStr for LightSelection {
+    type Err = ParseLightSelectionError;
+
+    /// Parses a name of [`LightSelection::ALL`] (ASCII case-insensitive).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        LightSelection::ALL
+            .into_iter()
+            .find(|k| k.name().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| ParseLightSelectionError(s.to_string()))
+    }
+}
 
 /// A discrete distribution over the lights of a scene, from which a direct-lighting estimator
 /// picks the one light it samples (and divides by the pmf).
@@ -11,9 +73,20 @@ use veach_sampling::AliasTable;
 ///   method ([`AliasTable`]). Lights of zero (or non-finite) power are left out of the table
 ///   altogether, so they are never chosen and their pmf is exactly 0.
 ///
-/// [`LightSampler::pmf`] returns exactly the probability with which [`LightSampler::sample`]
-/// chooses an index (the alias table's actual probabilities, not the normalised weights), and
-/// it is the same f32, bit for bit, as the pmf `sample` returns.
+/// * [`LightSampler::bvh`]: the light BVH ([`LightBvh`], Conty Estevez & Kulla 2018), whose
+///   pmf `P(l | x, n)` depends on the shading point: emitters that face away from it or lie
+///   below its horizon get probability 0, nearer and brighter ones more.
+///
+/// An estimator asks [`LightSampler::sample_at`] and [`LightSampler::pmf_at`], which take the
+/// shading point; for uniform and power selection they ignore it and return exactly what
+/// [`LightSampler::sample`] and [`LightSampler::pmf`] return. The point-free
+/// `sample`/`pmf` of a BVH sampler are power selection (a BVH sampler keeps a power table for
+/// callers without a shading point).
+///
+/// [`LightSampler::pmf_at`] returns exactly the probability with which
+/// [`LightSampler::sample_at`] chooses an index at that point (for the power table: its actual
+/// probabilities, not the normalised weights), and it is the same f32, bit for bit, as the pmf
+/// `sample_at` returns.
 #[derive(Clone, Debug)]
 pub struct LightSampler {
     kind: Kind,
@@ -31,6 +104,11 @@ enum Kind {
         light_of_entry: Vec<usize>,
         /// pmf of each light (0 for lights left out of the table).
         pmf: Vec<f32>,
+    },
+    Bvh {
+        bvh: LightBvh,
+        /// Power selection, for the point-free `sample` and `pmf`.
+        power: Box<LightSampler>,
     },
 }
 
@@ -74,16 +152,69 @@ impl LightSampler {
         })
     }
 
+    /// The light BVH over `lights` ([`LightBvh::new`]); `None` if no light has positive,
+    /// finite power.
+    pub fn bvh(lights: &[Light]) -> Option<Self> {
+        let bvh = LightBvh::new(lights)?;
+        let power = Box::new(LightSampler::power(lights)?);
+        Some(LightSampler {
+            kind: Kind::Bvh { bvh, power },
+        })
+    }
+
+    /// The sampler of kind `selection` over `lights`; `None` if there are no lights (uniform)
+    /// or none with positive, finite power (power, bvh).
+    pub fn new(selection: LightSelection, lights: &[Light]) -> Option<Self> {
+        match selection {
+            LightSelection::Uniform => LightSampler::uniform(lights.len()),
+            LightSelection::Power => LightSampler::power(lights),
+            LightSelection::Bvh => LightSampler::bvh(lights),
+        }
+    }
+
+    /// Which selection this is.
+    pub fn selection(&self) -> LightSelection {
+        match &self.kind {
+            Kind::Uniform { .. } => LightSelection::Uniform,
+            Kind::Power { .. } => LightSelection::Power,
+            Kind::Bvh { .. } => LightSelection::Bvh,
+        }
+    }
+
     /// The number of lights the sampler chooses among (including those of pmf 0).
     pub fn light_count(&self) -> usize {
         match &self.kind {
             Kind::Uniform { count, .. } => *count,
             Kind::Power { pmf, .. } => pmf.len(),
+            Kind::Bvh { bvh, .. } => bvh.light_count(),
         }
     }
 
-    /// Chooses a light from one uniform `u` ∈ [0, 1) (values outside are clamped): returns
-    /// (index, pmf(index)). `None` only for a NaN `u`.
+    /// Chooses a light for the shading point `sp` from one uniform `u` ∈ [0, 1) (clamped):
+    /// `(index, P(index | sp))`. Uniform and power selection ignore `sp` (the result of
+    /// [`LightSampler::sample`]); the BVH returns `None` also where no light can light `sp`
+    /// (every emitter faces away or lies below the horizon of `sp.n`).
+    #[inline]
+    pub fn sample_at(&self, sp: &ShadingPoint, u: f32) -> Option<(usize, f32)> {
+        match &self.kind {
+            Kind::Bvh { bvh, .. } => bvh.sample(sp, u),
+            _ => self.sample(u),
+        }
+    }
+
+    /// The probability that [`LightSampler::sample_at`] returns `index` at `sp` (0 out of
+    /// range), bit for bit the pmf `sample_at` returns with it.
+    #[inline]
+    pub fn pmf_at(&self, sp: &ShadingPoint, index: usize) -> f32 {
+        match &self.kind {
+            Kind::Bvh { bvh, .. } => bvh.pmf(sp, index),
+            _ => self.pmf(index),
+        }
+    }
+
+    /// Chooses a light from one uniform `u` ∈ [0, 1) (values outside are clamped), without a
+    /// shading point: returns (index, pmf(index)). `None` only for a NaN `u`. A BVH sampler
+    /// answers with power selection here; estimators call [`LightSampler::sample_at`].
     #[inline]
     pub fn sample(&self, u: f32) -> Option<(usize, f32)> {
         if u.is_nan() {
@@ -104,10 +235,12 @@ impl LightSampler {
                 let light = light_of_entry[entry];
                 Some((light, pmf[light]))
             }
+            Kind::Bvh { power, .. } => power.sample(u),
         }
     }
 
-    /// The probability that [`LightSampler::sample`] returns `index` (0 out of range).
+    /// The probability that [`LightSampler::sample`] returns `index` (0 out of range); a BVH
+    /// sampler's power-selection pmf. Estimators call [`LightSampler::pmf_at`].
     #[inline]
     pub fn pmf(&self, index: usize) -> f32 {
         match &self.kind {
@@ -119,6 +252,7 @@ impl LightSampler {
                 }
             }
             Kind::Power { pmf, .. } => pmf.get(index).copied().unwrap_or(0.0),
+            Kind::Bvh { power, .. } => power.pmf(index),
         }
     }
 }

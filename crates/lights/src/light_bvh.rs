@@ -1,0 +1,574 @@
+//! A bounding volume hierarchy over the lights, for choosing a light with a probability that
+//! depends on the shading point (Conty Estevez & Kulla 2018, "Importance Sampling of Many
+//! Lights with Adaptive Tree Splitting", Proc. ACM CGIT 1(2); the bounds and the traversal of
+//! pbrt-v4's `BVHLightSampler`, Pharr, Jakob & Humphreys 2023, §12.6.3).
+//!
+//! ## Bounds
+//! Every finite light with positive [`Light::power`] gets a [`LightBounds`]: an axis-aligned
+//! box holding all its emitting points, its power Φ, and an orientation cone — an axis `w`
+//! and two angles θ_o (every emitting normal lies within θ_o of `w`) and θ_e (every point
+//! emits only within θ_e of its normal). An interior node holds the union of its children's.
+//!
+//! ## Importance
+//! The importance of bounds B at a shading point x with (geometric, unit) normal n is an upper
+//! bound, up to the constant 1/π, of the irradiance the lights in B can deliver to x:
+//!
+//! `I(x, n) = Φ · cos θ' / d² · cos θ'_i`,
+//!
+//! with d the distance from x to the centre of B, clamped below by the radius r of B's
+//! bounding sphere; θ_b the half-angle of the cone of directions from x that hits that sphere
+//! (`sin θ_b = r/d`, π where x lies inside it); θ_w the angle between `w` and the direction
+//! from the centre to x; `θ' = max(0, θ_w − θ_o − θ_b)`, and I = 0 if `θ' ≥ θ_e` (no emitter in
+//! B faces x); θ_i the angle between n and the direction from x to the centre, and
+//! `cos θ'_i = cos max(0, θ_i − θ_b)`, with I = 0 if `θ'_i ≥ π/2` (B lies entirely below x's
+//! horizon). For n = 0 the last factor is 1. Unlike pbrt-v4, which takes |cos θ_i| (its
+//! surfaces may transmit), the horizon is one-sided: every BSDF of veach reflects only, on the
+//! side of the geometric normal that the shading context has flipped toward the viewer, so a
+//! light entirely below that horizon contributes nothing and is never chosen. The bound is
+//! conservative: every emitting point y of B satisfies `∠(n_y, x − y) ≤ θ_o + θ_w + θ_b`, and
+//! every direction from x to B lies within θ_b of the direction to the centre, so I = 0 only
+//! where no light in B can contribute.
+//!
+//! ## Sampling and pmf
+//! pbrt-v4's treatment of lights at infinity is kept: the n_∞ infinite lights with positive
+//! power (environment, environment map, directional) are chosen uniformly with total
+//! probability `p_∞ = n_∞ / (n_∞ + 1)` (`n_∞ / n_∞ = 1` if there is no finite light), each
+//! with pmf `p_∞ / n_∞`; otherwise the tree is descended from the root with the remainder
+//! `1 − p_∞`. At an interior node with children importances I₀, I₁ the child k is chosen
+//! with probability `P_k = I_k / (I₀ + I₁)` (None if both are 0), and the uniform number is
+//! remapped to [0, 1) within the chosen child's interval. The probability of light l is
+//! therefore
+//!
+//! `P(l | x, n) = (1 − p_∞) · Π_{nodes on the root-to-leaf path of l} P_{child taken}`,
+//!
+//! and [`LightBvh::pmf`] evaluates exactly that product, in the same order and precision as
+//! [`LightBvh::sample`] accumulates it, from the path (a bit per level) recorded at build
+//! time: the two agree bit for bit, which the BSDF technique's MIS weight relies on. A root
+//! that is a single light is returned only where its importance is positive.
+
+use crate::{Light, ShadingPoint};
+use glam::Vec3;
+use std::f32::consts::PI;
+
+/// The uniform number after remapping never reaches 1.
+const ONE_MINUS_EPSILON: f64 = 1.0 - f64::EPSILON / 2.0;
+
+/// Padding (radians) added to the half-angle of a merged orientation cone, so that rounding in
+/// the union never makes a cone narrower than the normals it must hold.
+const CONE_PADDING: f32 = 1e-4;
+
+/// The bounds of one light or of a set of lights: box, power, orientation cone (see the
+/// [module documentation](self)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightBounds {
+    /// The box's lower corner.
+    pub min: Vec3,
+    /// The box's upper corner.
+    pub max: Vec3,
+    /// The total power Φ ([`Light::power`]) of the lights inside.
+    pub power: f32,
+    /// The axis `w` of the cone of emitting normals (unit).
+    pub w: Vec3,
+    /// cos θ_o: every emitting normal lies within θ_o of `w` (−1: any direction).
+    pub cos_theta_o: f32,
+    /// cos θ_e: every point emits only within θ_e of its normal (0: a Lambertian surface).
+    pub cos_theta_e: f32,
+    /// Whether the emitters emit on both sides of their normals (then `w` and `−w` are
+    /// equivalent).
+    pub two_sided: bool,
+}
+
+#[inline]
+fn safe_sqrt(x: f32) -> f32 {
+    x.max(0.0).sqrt()
+}
+
+/// `cos max(0, θ_a − θ_b)` from the sines and cosines of θ_a, θ_b ∈ [0, π].
+#[inline]
+fn cos_sub_clamped(sin_a: f32, cos_a: f32, sin_b: f32, cos_b: f32) -> f32 {
+    if cos_a > cos_b {
+        1.0
+    } else {
+        cos_a * cos_b + sin_a * sin_b
+    }
+}
+
+/// `sin max(0, θ_a − θ_b)` from the sines and cosines of θ_a, θ_b ∈ [0, π].
+#[inline]
+fn sin_sub_clamped(sin_a: f32, cos_a: f32, sin_b: f32, cos_b: f32) -> f32 {
+    if cos_a > cos_b {
+        0.0
+    } else {
+        sin_a * cos_b - cos_a * sin_b
+    }
+}
+
+impl LightBounds {
+    /// The bounds of `light`: `None` for lights at infinity and lights without positive,
+    /// finite power. Triangle: its vertices' box, `w` its normal, θ_o = 0, θ_e = π/2; sphere:
+    /// its box, θ_o = π (normals in every direction), θ_e = π/2; point light: a degenerate box,
+    /// θ_o = π, θ_e = π/2 (pbrt-v4's choice); spot light: `w` its direction, θ_o the inner
+    /// angle, θ_e = outer − inner.
+    pub fn of(light: &Light) -> Option<LightBounds> {
+        let power = light.power();
+        if !(power > 0.0 && power.is_finite()) {
+            return None;
+        }
+        let b = match light {
+            Light::Triangle(t) => {
+                let v = t.vertices();
+                LightBounds {
+                    min: v[0].min(v[1]).min(v[2]),
+                    max: v[0].max(v[1]).max(v[2]),
+                    power,
+                    w: t.normal(),
+                    cos_theta_o: 1.0,
+                    cos_theta_e: 0.0,
+                    two_sided: t.two_sided(),
+                }
+            }
+            Light::Sphere(s) => LightBounds {
+                min: s.center() - Vec3::splat(s.radius()),
+                max: s.center() + Vec3::splat(s.radius()),
+                power,
+                w: Vec3::Z,
+                cos_theta_o: -1.0,
+                cos_theta_e: 0.0,
+                two_sided: false,
+            },
+            Light::Point(p) => LightBounds {
+                min: p.position(),
+                max: p.position(),
+                power,
+                w: Vec3::Z,
+                cos_theta_o: -1.0,
+                cos_theta_e: 0.0,
+                two_sided: false,
+            },
+            Light::Spot(s) => {
+                let (cos_inner, cos_outer) = s.cos_cone_angles();
+                let theta_i = cos_inner.clamp(-1.0, 1.0).acos();
+                let theta_o = cos_outer.clamp(-1.0, 1.0).acos();
+                LightBounds {
+                    min: s.position(),
+                    max: s.position(),
+                    power,
+                    w: s.direction(),
+                    cos_theta_o: cos_inner,
+                    cos_theta_e: (theta_o - theta_i).max(0.0).cos(),
+                    two_sided: false,
+                }
+            }
+            Light::Directional(_) | Light::Environment(_) | Light::EnvironmentMap(_) => {
+                return None;
+            }
+        };
+        (b.min.is_finite() && b.max.is_finite() && b.w.is_finite()).then_some(b)
+    }
+
+    /// The centre of the box.
+    #[inline]
+    pub fn centroid(&self) -> Vec3 {
+        0.5 * (self.min + self.max)
+    }
+
+    /// The union: the box around both, the sum of the powers, a cone holding both cones
+    /// (the smallest such cone, as pbrt-v4's `Union(DirectionCone, DirectionCone)`, widened by
+    /// 10⁻⁴ rad against rounding), the larger θ_e, two-sided if either is.
+    pub fn union(&self, o: &LightBounds) -> LightBounds {
+        let (w, cos_theta_o) = cone_union(self.w, self.cos_theta_o, o.w, o.cos_theta_o);
+        LightBounds {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+            power: self.power + o.power,
+            w,
+            cos_theta_o,
+            cos_theta_e: self.cos_theta_e.min(o.cos_theta_e),
+            two_sided: self.two_sided || o.two_sided,
+        }
+    }
+
+    /// The importance `I(x, n)` of the [module documentation](self) at `sp` (`sp.n` unit, or
+    /// 0 for no horizon); 0 where no light in the bounds can light `sp`, finite and ≥ 0
+    /// everywhere (0 for a non-finite `sp`).
+    pub fn importance(&self, sp: &ShadingPoint) -> f32 {
+        let pc = self.centroid();
+        let to_x = sp.p - pc;
+        let d2_center = to_x.length_squared();
+        let r2 = (0.5 * (self.max - self.min)).length_squared();
+        let d2 = d2_center.max(r2).max(f32::MIN_POSITIVE);
+        if !(d2.is_finite()) {
+            return 0.0;
+        }
+        let mut importance = self.power / d2;
+        if d2_center > r2 {
+            // x outside the bounding sphere: the angular bounds.
+            let wi = to_x / d2_center.sqrt();
+            let mut cos_w = self.w.dot(wi);
+            if self.two_sided {
+                cos_w = cos_w.abs();
+            }
+            let sin_w = safe_sqrt(1.0 - cos_w * cos_w);
+            let sin2_b = r2 / d2_center;
+            let sin_b = sin2_b.sqrt();
+            let cos_b = safe_sqrt(1.0 - sin2_b);
+            let sin_o = safe_sqrt(1.0 - self.cos_theta_o * self.cos_theta_o);
+            let cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
+            let sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
+            let cos_p = cos_sub_clamped(sin_x, cos_x, sin_b, cos_b);
+            if cos_p <= self.cos_theta_e {
+                return 0.0;
+            }
+            importance *= cos_p;
+            if sp.n != Vec3::ZERO {
+                let cos_i = -sp.n.dot(wi);
+                let sin_i = safe_sqrt(1.0 - cos_i * cos_i);
+                let cos_pi = cos_sub_clamped(sin_i, cos_i, sin_b, cos_b);
+                if cos_pi <= 0.0 {
+                    return 0.0;
+                }
+                importance *= cos_pi;
+            }
+        }
+        if importance > 0.0 {
+            importance.min(f32::MAX)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The smallest cone holding the cones (a, cos θ_a) and (b, cos θ_b), widened by
+/// [`CONE_PADDING`]; pbrt-v4 `Union(DirectionCone, DirectionCone)`.
+fn cone_union(a: Vec3, cos_a: f32, b: Vec3, cos_b: f32) -> (Vec3, f32) {
+    let theta_a = cos_a.clamp(-1.0, 1.0).acos();
+    let theta_b = cos_b.clamp(-1.0, 1.0).acos();
+    let theta_d = a.dot(b).clamp(-1.0, 1.0).acos();
+    if (theta_d + theta_b).min(PI) <= theta_a {
+        return (a, cos_a);
+    }
+    if (theta_d + theta_a).min(PI) <= theta_b {
+        return (b, cos_b);
+    }
+    let theta_o = 0.5 * (theta_a + theta_d + theta_b) + CONE_PADDING;
+    if theta_o >= PI {
+        return (Vec3::Z, -1.0);
+    }
+    let theta_r = theta_o - theta_a;
+    let k = a.cross(b);
+    if k.length_squared() == 0.0 {
+        return (Vec3::Z, -1.0);
+    }
+    let k = k.normalize();
+    // Rodrigues' rotation of a about k (k ⟂ a) by θ_r.
+    let w = (a * theta_r.cos() + k.cross(a) * theta_r.sin()).normalize_or_zero();
+    if w == Vec3::ZERO {
+        return (Vec3::Z, -1.0);
+    }
+    (w, theta_o.cos())
+}
+
+/// The cost of a set of lights with bounds `b` inside a node whose box has diagonal `diag`,
+/// split along `axis` (pbrt-v4 `BVHLightSampler::EvaluateCost`): `Φ · M_Ω · K_r · area`, with
+/// M_Ω the cone's orientation measure `2π(1 − cos θ_o) + π/2 (2 θ_w sin θ_o − cos(θ_o − 2θ_w)
+/// − 2 θ_o sin θ_o + cos θ_o)`, θ_w = min(θ_o + θ_e, π), and K_r = max diag / diag[axis].
+fn split_cost(b: &LightBounds, diag: Vec3, axis: usize) -> f64 {
+    let theta_o = b.cos_theta_o.clamp(-1.0, 1.0).acos() as f64;
+    let theta_e = b.cos_theta_e.clamp(-1.0, 1.0).acos() as f64;
+    let theta_w = (theta_o + theta_e).min(std::f64::consts::PI);
+    let sin_o = theta_o.sin();
+    let cos_o = theta_o.cos();
+    let m_omega = 2.0 * std::f64::consts::PI * (1.0 - cos_o)
+        + std::f64::consts::FRAC_PI_2
+            * (2.0 * theta_w * sin_o - (theta_o - 2.0 * theta_w).cos() - 2.0 * theta_o * sin_o
+                + cos_o);
+    let kr = diag.max_element() as f64 / diag[axis] as f64;
+    let d = (b.max - b.min).as_dvec3();
+    let area = 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x);
+    b.power as f64 * m_omega * kr * area
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    bounds: LightBounds,
+    /// Leaf: the light's index; interior: the index of the second child (the first is the
+    /// next node).
+    index: u32,
+    leaf: bool,
+}
+
+/// Where a light is found by the sampler.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Place {
+    /// Never chosen (zero power, or not boundable).
+    None,
+    /// The `k`-th infinite light.
+    Infinite,
+    /// A leaf of the tree, reached by `depth` steps; bit k of `path` is 1 where step k takes
+    /// the second child.
+    Tree { path: u128, depth: u32 },
+}
+
+/// The light BVH of the [module documentation](self): the lights' bounds in a binary tree,
+/// one light per leaf, and the lights at infinity beside it.
+#[derive(Clone, Debug)]
+pub struct LightBvh {
+    nodes: Vec<Node>,
+    infinite: Vec<u32>,
+    place: Vec<Place>,
+    /// p_∞, and 1 − p_∞, in f32 as every pmf is built from them.
+    p_infinite: f32,
+    p_tree: f32,
+}
+
+/// Buckets per axis of the split search (pbrt-v4 uses 12).
+const BUCKETS: usize = 12;
+/// Deeper than this, nodes are split at the median (so a path fits 128 bits: the median
+/// splits add at most 32 levels).
+const MAX_SAH_DEPTH: u32 = 64;
+
+impl LightBvh {
+    /// The hierarchy over `lights`; `None` if no light has positive, finite power. Lights at
+    /// infinity (directional, environment) go beside the tree; every other light with bounds
+    /// ([`LightBounds::of`]) into it, split by pbrt-v4's surface-area-orientation heuristic
+    /// over 12 buckets per axis.
+    pub fn new(lights: &[Light]) -> Option<LightBvh> {
+        let mut place = vec![Place::None; lights.len()];
+        let mut infinite = Vec::new();
+        let mut items = Vec::new();
+        for (i, l) in lights.iter().enumerate() {
+            let p = l.power();
+            if !(p > 0.0 && p.is_finite()) {
+                continue;
+            }
+            if l.is_infinite() {
+                infinite.push(i as u32);
+                place[i] = Place::Infinite;
+            } else if let Some(b) = LightBounds::of(l) {
+                items.push((i as u32, b));
+            }
+        }
+        if infinite.is_empty() && items.is_empty() {
+            return None;
+        }
+        let tree = usize::from(!items.is_empty());
+        let p_infinite = infinite.len() as f32 / (infinite.len() + tree) as f32;
+        let mut bvh = LightBvh {
+            nodes: Vec::with_capacity(2 * items.len()),
+            infinite,
+            place,
+            p_infinite,
+            p_tree: 1.0 - p_infinite,
+        };
+        if !items.is_empty() {
+            bvh.build(&mut items, 0, 0);
+        }
+        Some(bvh)
+    }
+
+    /// The number of lights the sampler was built over (including those never chosen).
+    pub fn light_count(&self) -> usize {
+        self.place.len()
+    }
+
+    /// The number of tree nodes.
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    fn build(&mut self, items: &mut [(u32, LightBounds)], path: u128, depth: u32) -> usize {
+        let index = self.nodes.len();
+        if items.len() == 1 {
+            let (light, bounds) = items[0];
+            self.nodes.push(Node {
+                bounds,
+                index: light,
+                leaf: true,
+            });
+            self.place[light as usize] = Place::Tree { path, depth };
+            return index;
+        }
+        let bounds = items[1..]
+            .iter()
+            .fold(items[0].1, |acc, (_, b)| acc.union(b));
+        let (cmin, cmax) = items.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), (_, b)| (lo.min(b.centroid()), hi.max(b.centroid())),
+        );
+        let mid = self
+            .sah_split(items, &bounds, cmin, cmax, depth)
+            .unwrap_or_else(|| {
+                // Median along the widest centroid extent (also for coincident centroids).
+                let axis = (cmax - cmin).max_position();
+                let mid = items.len() / 2;
+                items.select_nth_unstable_by(mid, |a, b| {
+                    a.1.centroid()[axis].total_cmp(&b.1.centroid()[axis])
+                });
+                mid
+            });
+        self.nodes.push(Node {
+            bounds,
+            index: 0,
+            leaf: false,
+        });
+        let (first, second) = items.split_at_mut(mid);
+        self.build(first, path, depth + 1);
+        let child = self.build(second, path | (1u128 << depth), depth + 1);
+        self.nodes[index].index = child as u32;
+        index
+    }
+
+    /// Partitions `items` at the cheapest bucket boundary and returns the split point, or
+    /// `None` where no boundary leaves both sides non-empty (or below [`MAX_SAH_DEPTH`]).
+    fn sah_split(
+        &self,
+        items: &mut [(u32, LightBounds)],
+        bounds: &LightBounds,
+        cmin: Vec3,
+        cmax: Vec3,
+        depth: u32,
+    ) -> Option<usize> {
+        if depth >= MAX_SAH_DEPTH {
+            return None;
+        }
+        let diag = (bounds.max - bounds.min).max(Vec3::splat(f32::MIN_POSITIVE));
+        let extent = cmax - cmin;
+        let bucket_of = |c: Vec3, axis: usize| -> usize {
+            let t = (c[axis] - cmin[axis]) / extent[axis];
+            ((BUCKETS as f32 * t) as usize).min(BUCKETS - 1)
+        };
+        let mut best: Option<(f64, usize, usize)> = None;
+        for axis in 0..3 {
+            if !(extent[axis] > 0.0) {
+                continue;
+            }
+            let mut buckets: [Option<LightBounds>; BUCKETS] = [None; BUCKETS];
+            for (_, b) in items.iter() {
+                let k = bucket_of(b.centroid(), axis);
+                buckets[k] = Some(match buckets[k] {
+                    Some(acc) => acc.union(b),
+                    None => *b,
+                });
+            }
+            for split in 0..BUCKETS - 1 {
+                let side = |r: std::ops::Range<usize>| {
+                    buckets[r]
+                        .iter()
+                        .flatten()
+                        .fold(None, |acc: Option<LightBounds>, b| {
+                            Some(acc.map_or(*b, |a| a.union(b)))
+                        })
+                };
+                let (Some(b0), Some(b1)) = (side(0..split + 1), side(split + 1..BUCKETS)) else {
+                    continue;
+                };
+                let cost = split_cost(&b0, diag, axis) + split_cost(&b1, diag, axis);
+                if best.is_none_or(|(c, _, _)| cost < c) {
+                    best = Some((cost, axis, split));
+                }
+            }
+        }
+        let (_, axis, split) = best?;
+        // Stable, deterministic partition: bucket ≤ split first.
+        let (mut lo, hi): (Vec<_>, Vec<_>) = items
+            .iter()
+            .partition(|(_, b)| bucket_of(b.centroid(), axis) <= split);
+        let mid = lo.len();
+        if mid == 0 || mid == items.len() {
+            return None;
+        }
+        lo.extend(hi);
+        items.copy_from_slice(&lo);
+        Some(mid)
+    }
+
+    /// The probabilities `(P₀, P₁) = (I₀, I₁) / (I₀ + I₁)` of the children of interior node
+    /// `node` at `sp` (None if both importances are 0), and the children's indices.
+    #[inline]
+    fn child_probabilities(
+        &self,
+        node: usize,
+        sp: &ShadingPoint,
+    ) -> Option<([f32; 2], [usize; 2])> {
+        let children = [node + 1, self.nodes[node].index as usize];
+        let i0 = self.nodes[children[0]].bounds.importance(sp) as f64;
+        let i1 = self.nodes[children[1]].bounds.importance(sp) as f64;
+        let sum = i0 + i1;
+        if !(sum > 0.0) {
+            return None;
+        }
+        Some(([(i0 / sum) as f32, (i1 / sum) as f32], children))
+    }
+
+    /// Chooses a light for the shading point `sp` from one uniform `u` ∈ [0, 1) (clamped):
+    /// `(index, P(index | sp))`. `None` for a NaN `u`, or where no light can light `sp` (every
+    /// importance on the way is 0: all emitters face away or lie below the horizon).
+    pub fn sample(&self, sp: &ShadingPoint, u: f32) -> Option<(usize, f32)> {
+        if u.is_nan() {
+            return None;
+        }
+        let mut u = (u as f64).clamp(0.0, ONE_MINUS_EPSILON);
+        let p_inf = self.p_infinite as f64;
+        if u < p_inf {
+            let n = self.infinite.len();
+            let k = ((u / p_inf * n as f64) as usize).min(n - 1);
+            return Some((self.infinite[k] as usize, self.p_infinite / n as f32));
+        }
+        if self.nodes.is_empty() {
+            return None;
+        }
+        u = ((u - p_inf) / (1.0 - p_inf)).min(ONE_MINUS_EPSILON);
+        let mut pmf = self.p_tree;
+        let mut node = 0;
+        loop {
+            if self.nodes[node].leaf {
+                if node == 0 && self.nodes[0].bounds.importance(sp) <= 0.0 {
+                    return None;
+                }
+                return Some((self.nodes[node].index as usize, pmf));
+            }
+            let (p, children) = self.child_probabilities(node, sp)?;
+            let p0 = p[0] as f64;
+            if u < p0 {
+                pmf *= p[0];
+                u /= p0;
+                node = children[0];
+            } else {
+                pmf *= p[1];
+                u = (u - p0) / (1.0 - p0);
+                node = children[1];
+            }
+            u = u.clamp(0.0, ONE_MINUS_EPSILON);
+        }
+    }
+
+    /// The probability `P(index | sp)` that [`LightBvh::sample`] returns `index` at `sp` (the
+    /// product of the [module documentation](self)), bit for bit the pmf `sample` returns with
+    /// it; 0 for a light that is never chosen there, and out of range.
+    pub fn pmf(&self, sp: &ShadingPoint, index: usize) -> f32 {
+        match self.place.get(index) {
+            None | Some(Place::None) => 0.0,
+            Some(Place::Infinite) => self.p_infinite / self.infinite.len() as f32,
+            Some(&Place::Tree { path, depth }) => {
+                if depth == 0 {
+                    return if self.nodes[0].bounds.importance(sp) > 0.0 {
+                        self.p_tree
+                    } else {
+                        0.0
+                    };
+                }
+                let mut pmf = self.p_tree;
+                let mut node = 0;
+                for level in 0..depth {
+                    let Some((p, children)) = self.child_probabilities(node, sp) else {
+                        return 0.0;
+                    };
+                    let k = ((path >> level) & 1) as usize;
+                    pmf *= p[k];
+                    node = children[k];
+                }
+                pmf
+            }
+        }
+    }
+}
