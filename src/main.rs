@@ -14,7 +14,7 @@ use veach_integrator::{
     FilmLayers, Part, RenderSettings, RussianRoulette, Strategy, WeightKind, render_strategy,
     replay_strategy,
 };
-use veach_lights::Light;
+use veach_lights::{Light, LightSelection};
 use veach_sampling::SamplerKind;
 use veach_scene::{EnvironmentOptions, LoadOptions, Scene, TriangleSampling};
 
@@ -141,6 +141,10 @@ struct RenderArgs {
     /// How emissive triangles are sampled: solid-angle (spherical triangles) or area.
     #[arg(long, default_value = "solid-angle")]
     triangle_sampling: TriangleSamplingArg,
+    /// How the light technique chooses a light: uniform, power (proportional to power) or bvh
+    /// (a light BVH that knows the shading point: Conty Estevez & Kulla 2018).
+    #[arg(long, default_value_t = LightSelection::default())]
+    light_sampler: LightSelection,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -355,6 +359,7 @@ fn load(args: &RenderArgs, strategy: Strategy) -> Result<Prepared> {
             intensity: args.env_intensity,
         }),
         sampler: args.sampler,
+        light_sampler: args.light_sampler,
     };
     let prepared = veach::prepare(&args.scene, &options)?;
     for w in &prepared.traced.scene.stats.warnings {
@@ -514,8 +519,8 @@ fn render(args: RenderArgs) -> Result<()> {
         scene_hash: image_io::file_hash(&scene_bytes),
         sampler: args.sampler.to_string(),
         settings: format!(
-            "camera {}; sky {:?}; env {:?}; triangle sampling {:?}",
-            args.camera, args.sky, args.env, args.triangle_sampling
+            "camera {}; sky {:?}; env {:?}; triangle sampling {:?}; light sampler {}",
+            args.camera, args.sky, args.env, args.triangle_sampling, args.light_sampler
         ),
         ..image_io::RenderInfo::new(
             args.scene.display().to_string(),

@@ -139,6 +139,8 @@ pub struct RenderOptions {
     pub environment: Option<veach_scene::EnvironmentOptions>,
     /// Where the sample points come from.
     pub sampler: veach_sampling::SamplerKind,
+    /// How the light technique chooses a light (`uniform`, `power`, `bvh`).
+    pub light_sampler: veach_lights::LightSelection,
 }
 
 impl Default for RenderOptions {
@@ -162,6 +164,7 @@ impl Default for RenderOptions {
             triangle_sampling: TriangleSampling::SolidAngle,
             environment: None,
             sampler: veach_sampling::SamplerKind::default(),
+            light_sampler: veach_lights::LightSelection::default(),
         }
     }
 }
@@ -459,10 +462,13 @@ pub fn prepare(path: impl AsRef<Path>, options: &RenderOptions) -> Result<Prepar
     }
     let pinhole = PinholeCamera::new(camera.position, camera.forward, camera.up, camera.yfov)
         .ok_or_else(|| Error::Options(format!("camera {} is degenerate", camera.name)))?;
-    let traced = TracedScene::new(scene).map_err(|source| Error::NoLight {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let traced =
+        TracedScene::with_light_selection(scene, options.light_sampler).map_err(|source| {
+            Error::NoLight {
+                path: path.to_path_buf(),
+                source,
+            }
+        })?;
     Ok(Prepared {
         traced,
         camera,

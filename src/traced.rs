@@ -12,11 +12,12 @@ use glam::{Vec2, Vec3};
 use std::time::{Duration, Instant};
 use veach_accel::{Bvh, Ray, intersect_sphere};
 use veach_integrator::{DirectScene, SurfaceHit, SurfaceMaterial};
-use veach_lights::{Light, LightSampler};
+use veach_lights::{Light, LightSampler, LightSelection};
 use veach_scene::{AlphaMode, Scene, Sphere};
 
 /// A loaded scene, its triangles in an obvhs CWBVH, its analytic spheres tested one by one
-/// (scenes have a handful), and power-proportional light selection.
+/// (scenes have a handful), and its light selection ([`LightSelection`]: power-proportional
+/// by [`TracedScene::new`], any by [`TracedScene::with_light_selection`]).
 pub struct TracedScene {
     /// The scene.
     pub scene: Scene,
@@ -43,12 +44,25 @@ impl std::fmt::Display for NoLightError {
 impl std::error::Error for NoLightError {}
 
 impl TracedScene {
-    /// Builds the BVH and the light sampler. Fails only if no light has positive power.
+    /// Builds the BVH and a power-proportional light sampler. Fails only if no light has
+    /// positive power.
     pub fn new(scene: Scene) -> Result<Self, NoLightError> {
+        Self::with_light_selection(scene, LightSelection::Power)
+    }
+
+    /// Builds the BVH and the light sampler of kind `selection` ([`LightSampler::new`]).
+    /// Fails only if no light has positive power.
+    pub fn with_light_selection(
+        scene: Scene,
+        selection: LightSelection,
+    ) -> Result<Self, NoLightError> {
         let start = Instant::now();
         let bvh = Bvh::build(&scene.triangles);
         let build_time = start.elapsed();
-        let sampler = LightSampler::power(&scene.lights).ok_or(NoLightError)?;
+        // Every selection needs a light of positive power (uniform selection too: a scene
+        // without one renders black).
+        LightSampler::power(&scene.lights).ok_or(NoLightError)?;
+        let sampler = LightSampler::new(selection, &scene.lights).ok_or(NoLightError)?;
         let environment = scene
             .lights
             .iter()

@@ -129,11 +129,13 @@ pub struct BsdfTechniqueSample {
 }
 
 /// Draws the `j`-th of `n` light-technique samples at `sc`: a light from the scene's light
-/// sampler (pmf P(l), [`dims::LIGHT_SELECT`]), a direction with `Light::sample_li` (density
-/// `p_li` in solid angle, [`dims::LIGHT_POINT`]), a shadow ray. The light technique's density
-/// is `p_L = P(l) · p_li`.
+/// sampler (pmf P(l | x, n) at the shading point `sc.shading_point()`, [`dims::LIGHT_SELECT`];
+/// it depends on the point only for the light BVH), a direction with `Light::sample_li`
+/// (density `p_li` in solid angle, [`dims::LIGHT_POINT`]), a shadow ray. The light technique's
+/// density is `p_L = P(l | x, n) · p_li`.
 ///
-/// `None` when no direction was drawn: no light could be chosen, or the chosen light cannot
+/// `None` when no direction was drawn: no light could be chosen (for the light BVH: no light
+/// can light the point), or the chosen light cannot
 /// be sampled from `sc` (`sample_li` returned `None`, e.g. the back of a one-sided emitter).
 /// The point on the light is drawn only after a light was chosen, so that the independent
 /// sampler's stream is consumed exactly as it always was.
@@ -146,10 +148,11 @@ pub fn light_technique_sample<S: DirectScene, R: Sampler>(
     n: u32,
 ) -> Option<LightTechniqueSample> {
     let u_select = sampler.sample_1d(Draw::new(dims::LIGHT_SELECT, j, n));
-    let (index, pmf) = scene.light_sampler().sample(u_select)?;
+    let sp = sc.shading_point();
+    let (index, pmf) = scene.light_sampler().sample_at(&sp, u_select)?;
     let u = sampler.sample_2d(Draw::new(dims::LIGHT_POINT, j, n));
     let light = &scene.lights()[index];
-    let ls = light.sample_li(&sc.shading_point(), u)?;
+    let ls = light.sample_li(&sp, u)?;
     let (f_cos, wi_local) = sc.f_cos(ls.wi);
     let p_b = sc.bsdf.pdf(sc.wo_local(), wi_local);
     let light_pdf = match ls.pdf {
@@ -210,7 +213,7 @@ fn emitter_along<S: DirectScene>(
                     (
                         le,
                         PdfSolidAngle(
-                            light.pdf_li(&sp, wi, hit.p).value() * sampler.pmf(l as usize),
+                            light.pdf_li(&sp, wi, hit.p).value() * sampler.pmf_at(&sp, l as usize),
                         ),
                     )
                 }
@@ -221,7 +224,8 @@ fn emitter_along<S: DirectScene>(
             Some(e) => {
                 let light = &lights[e as usize];
                 let le = light.le(sc.p + wi, Vec3::ZERO, -wi);
-                let pdf = light.pdf_li(&sp, wi, sc.p + wi).value() * sampler.pmf(e as usize);
+                let pdf =
+                    light.pdf_li(&sp, wi, sc.p + wi).value() * sampler.pmf_at(&sp, e as usize);
                 (le, PdfSolidAngle(pdf))
             }
             None => (Vec3::ZERO, PdfSolidAngle(0.0)),
@@ -233,7 +237,8 @@ fn emitter_along<S: DirectScene>(
 /// Draws the `j`-th of `n` BSDF-technique samples at `sc`: a lobe and a direction with
 /// `Bsdf::sample` (density p_B in solid angle, [`dims::BSDF_LOBE`], [`dims::BSDF_DIRECTION`]),
 /// then a ray; if it reaches an emitter (or escapes to the environment), the light technique's
-/// density of the same direction is `P(l) · Light::pdf_li`.
+/// density of the same direction is `P(l | x, n) · Light::pdf_li`, the selection pmf evaluated
+/// at the same shading point ([`veach_lights::LightSampler::pmf_at`]).
 ///
 /// `None` when the BSDF drew no direction (absorbed, or `wo` below its surface).
 #[inline]
