@@ -67,7 +67,46 @@ enum Command {
         /// Print JSON instead of `name: value` lines.
         #[arg(long)]
         json: bool,
+        /// Compare only the pixels x0 ≤ x < x1, y0 ≤ y < y1 (top row y = 0) of both images.
+        #[arg(long, value_parser = parse_region)]
+        region: Option<[usize; 4]>,
     },
+}
+
+fn parse_region(s: &str) -> Result<[usize; 4], String> {
+    let v: Vec<usize> = s
+        .split(',')
+        .map(|x| x.trim().parse::<usize>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("'{s}': {e}"))?;
+    match v[..] {
+        [x0, y0, x1, y1] if x0 < x1 && y0 < y1 => Ok([x0, y0, x1, y1]),
+        _ => Err(format!(
+            "'{s}': expected X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1"
+        )),
+    }
+}
+
+/// The pixels of `img` in the rectangle `[x0, y0, x1, y1)`; an error if it leaves the image.
+fn crop(img: &image_io::RgbImage, r: [usize; 4], name: &Path) -> Result<image_io::RgbImage> {
+    let [x0, y0, x1, y1] = r;
+    if x1 > img.width || y1 > img.height {
+        bail!(
+            "{}: region {x0},{y0},{x1},{y1} leaves the {}x{} image",
+            name.display(),
+            img.width,
+            img.height
+        );
+    }
+    let pixels = (y0..y1)
+        .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+        .map(|(x, y)| img.pixels[y * img.width + x])
+        .collect();
+    Ok(image_io::RgbImage {
+        width: x1 - x0,
+        height: y1 - y0,
+        pixels,
+    })
 }
 
 #[derive(clap::Args)]
@@ -899,9 +938,13 @@ fn info(scene: PathBuf, sky: Option<Vec3>) -> Result<()> {
     Ok(())
 }
 
-fn compare(a: PathBuf, b: PathBuf, json: bool) -> Result<()> {
-    let ia = image_io::read_exr(&a)?;
-    let ib = image_io::read_exr(&b)?;
+fn compare(a: PathBuf, b: PathBuf, json: bool, region: Option<[usize; 4]>) -> Result<()> {
+    let mut ia = image_io::read_exr(&a)?;
+    let mut ib = image_io::read_exr(&b)?;
+    if let Some(r) = region {
+        ia = crop(&ia, r, &a)?;
+        ib = crop(&ib, r, &b)?;
+    }
     let c = image_io::compare(&ia, &ib)
         .with_context(|| format!("{} vs {}", a.display(), b.display()))?;
     // Seven significant digits (f32 images: more would be noise), in scientific notation.
@@ -931,7 +974,7 @@ fn main() -> ExitCode {
             tonemap,
             exposure,
         } => merge(parts, output, png, Display { tonemap, exposure }),
-        Command::Compare { a, b, json } => compare(a, b, json),
+        Command::Compare { a, b, json, region } => compare(a, b, json, region),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

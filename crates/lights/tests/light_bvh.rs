@@ -28,7 +28,7 @@ use veach_sampling::chi2::{SphericalGrid, chi2_from_counts, chi2_test};
 use veach_sampling::stats::sidak;
 
 /// Positive χ² cases in this file.
-const CASES: usize = 7;
+const CASES: usize = 9;
 const DRAWS: usize = 1_000_000;
 
 fn significance() -> f64 {
@@ -108,7 +108,9 @@ fn many_lights() -> Vec<Light> {
 
 /// Shading points on surfaces: a floor point, a tilted wall, a point above the down-facing
 /// grid looking up (it sees the grid's backs but the cube's top and the spheres), a point
-/// under the cube looking sideways.
+/// under the cube looking sideways, and points between the grid's two heights, level with
+/// the centres of nodes that hold lamps of both heights (only the upper lamps light them: a
+/// bound that forgot the spread θ_b of a node's box would cull them with the lower ones).
 fn points() -> Vec<(&'static str, ShadingPoint)> {
     vec![
         (
@@ -137,6 +139,20 @@ fn points() -> Vec<(&'static str, ShadingPoint)> {
             ShadingPoint {
                 p: Vec3::new(0.2, 0.1, 1.0),
                 n: Vec3::X,
+            },
+        ),
+        (
+            "between heights",
+            ShadingPoint {
+                p: Vec3::new(-7.0, 1.3, 2.5),
+                n: Vec3::Z,
+            },
+        ),
+        (
+            "between heights, far",
+            ShadingPoint {
+                p: Vec3::new(14.0, -12.0, 2.6),
+                n: Vec3::new(0.0, 0.3, 1.0).normalize(),
             },
         ),
     ]
