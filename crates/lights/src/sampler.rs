@@ -13,14 +13,18 @@ use veach_sampling::AliasTable;
 /// | `uniform` | `1/n`                                                  | no              |
 /// | `power`   | `Φ_l / Σ Φ` ([`Light::power`])                         | no              |
 /// | `bvh`     | the light BVH's importance product ([`crate::light_bvh`]) | yes          |
+///
+/// The default is `bvh`: at equal samples per pixel its light-only relMSE was 0.10× power
+/// selection's on the tessellated lecture scene, 0.33× on the lecture scene and 0.22× (0.003×
+/// to 0.014× on the lit ground) on `assets/parking-lot`, at 1.2× to 2.7× the time per sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum LightSelection {
     /// Every light with probability `1/n`.
     Uniform,
     /// Proportional to power.
-    #[default]
     Power,
     /// The light BVH of Conty Estevez & Kulla 2018.
+    #[default]
     Bvh,
 }
 

@@ -394,10 +394,10 @@ fn only_back_faces_or_below_the_horizon_means_no_sample() {
     ];
     let mut rng = Pcg32::new(5, 5);
     for sp in cases {
-        for i in 0..lights.len() {
+        for (i, light) in lights.iter().enumerate() {
             assert_eq!(sampler.pmf_at(&sp, i), 0.0, "{sp:?}: light {i}");
             assert!(
-                !can_light(&lights[i], &sp),
+                !can_light(light, &sp),
                 "{sp:?}: light {i} does light the point"
             );
         }
