@@ -892,7 +892,11 @@ fn describe(scene: &Scene, lighting: Lighting) -> Result<String> {
             c.clone()
         };
         let what = if c.is_auto_framed() {
-            " (automatic three-quarter view of the bounds, at 4:3)".to_owned()
+            if c.forward == -Vec3::Z {
+                " (automatic front view of an interior, at 4:3)".to_owned()
+            } else {
+                " (automatic three-quarter view of the bounds, at 4:3)".to_owned()
+            }
         } else {
             String::new()
         };

@@ -399,7 +399,8 @@ pub fn choose_camera(
         );
     }
     if cam.is_auto_framed() {
-        return Ok(Camera::frame_bounds_fov(
+        return Ok(Camera::frame_scene(
+            &scene.triangles,
             scene.bounds,
             aspect,
             yfov.unwrap_or(DEFAULT_YFOV_DEG.to_radians()),

@@ -145,6 +145,26 @@ fn a_scene_with_lights_keeps_them() {
 // ---- 2. Camera control ----------------------------------------------------------------------
 
 #[test]
+fn a_room_without_a_camera_is_seen_from_its_open_front() {
+    // The Cornell box's walls face inward: seen from the three-quarter view above, only their
+    // backs would show. The automatic camera looks in from the front (+Z), at mid-height.
+    let obj = format!(
+        "{}/assets/cornell-box/CornellBox-Original.obj",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let (out, _) = ok(veach().args(["info", &obj]));
+    let line = out.lines().find(|l| l.starts_with("camera 0:")).unwrap();
+    assert!(line.contains("front view of an interior"), "{line}");
+    let (eye, f) = (vec_after(line, " eye "), vec_after(line, " forward "));
+    assert_eq!(f, Vec3::new(0.0, 0.0, -1.0), "{line}");
+    // In front of the box (z ≤ 1.04 in the file), at the height of its centre (y ∈ [0, 1.99]).
+    assert!(eye.z > 2.5 && (eye.y - 0.995).abs() < 0.01, "{line}");
+    // An object (Box.glb, outward normals) keeps the three-quarter view.
+    let (out, _) = ok(veach().args(["info", &khronos(BOX)]));
+    assert!(out.contains("three-quarter view"), "{out}");
+}
+
+#[test]
 fn the_automatic_camera_is_a_three_quarter_view_that_sees_every_corner() {
     let (out, _) = ok(veach().args(["info", &khronos(BOX)]));
     let line = out.lines().find(|l| l.starts_with("camera 0:")).unwrap();

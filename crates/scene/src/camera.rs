@@ -153,10 +153,86 @@ impl Camera {
         }
     }
 
+    /// The camera veach makes up for `triangles` (bounded by `bounds`): the three-quarter view
+    /// of [`Camera::frame_bounds_fov`] for an object, the front view of
+    /// [`Camera::frame_interior_fov`] for an interior — a room whose surfaces face inward, such
+    /// as a Cornell box, which a view from outside would show from behind its walls. A scene
+    /// is an interior when more than [`INTERIOR_AREA_FRACTION`] of its triangle area faces the
+    /// centre of the bounds ([`inward_area_fraction`]); a closed object with outward normals
+    /// has almost none.
+    pub fn frame_scene(
+        triangles: &[[Vec3; 3]],
+        bounds: (Vec3, Vec3),
+        aspect: f32,
+        yfov: f32,
+    ) -> Camera {
+        let center = 0.5 * (bounds.0 + bounds.1);
+        if inward_area_fraction(triangles, center) > INTERIOR_AREA_FRACTION {
+            Self::frame_interior_fov(bounds, aspect, yfov)
+        } else {
+            Self::frame_bounds_fov(bounds, aspect, yfov)
+        }
+    }
+
+    /// A view of the box `bounds` from its front (+Z), at the height of its centre, looking
+    /// along −Z, +Y up: the camera stands in front of the box's front face (z = max z), at the
+    /// smallest distance at which that face fills the central [`AUTO_FILL`] of the image
+    /// (`max(half_x / (t · aspect), half_y / t)` with `t = tan(yfov / 2) · AUTO_FILL`). For a
+    /// Cornell box this is the classic camera.
+    pub fn frame_interior_fov(bounds: (Vec3, Vec3), aspect: f32, yfov: f32) -> Camera {
+        let mut c = Self::frame_bounds_fov(bounds, aspect, yfov);
+        let (lo, hi) = bounds;
+        let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
+            (lo, hi)
+        } else {
+            (Vec3::splat(-1.0), Vec3::splat(1.0))
+        };
+        let aspect = if aspect.is_finite() && aspect > 0.0 {
+            aspect
+        } else {
+            1.0
+        };
+        let center = 0.5 * (lo + hi);
+        let half = (0.5 * (hi - lo)).max(Vec3::splat(1e-3 * (hi - lo).max_element().max(1e-3)));
+        let ty = (0.5 * c.yfov).tan() * AUTO_FILL;
+        let distance = (half.x / (ty * aspect)).max(half.y / ty);
+        c.position = Vec3::new(center.x, center.y, hi.z + distance);
+        c.forward = -Vec3::Z;
+        c.up = Vec3::Y;
+        c
+    }
+
     /// Whether this is the camera veach made up ([`Camera::frame_bounds`]) because the file has
     /// none.
     pub fn is_auto_framed(&self) -> bool {
         self.name == AUTO_FRAMED
+    }
+}
+
+/// The fraction of the triangle area above which [`Camera::frame_scene`] treats a scene as
+/// an interior.
+pub const INTERIOR_AREA_FRACTION: f32 = 0.6;
+
+/// The fraction of the total area of `triangles` whose geometric normal (by winding, `(b − a) ×
+/// (c − a)`) points toward `center` from the triangle's centroid. 0 for no area.
+pub fn inward_area_fraction(triangles: &[[Vec3; 3]], center: Vec3) -> f32 {
+    let (mut inward, mut total) = (0.0f64, 0.0f64);
+    for [a, b, c] in triangles {
+        let n = (*b - *a).cross(*c - *a);
+        let area = 0.5 * n.length() as f64;
+        if !area.is_finite() || area <= 0.0 {
+            continue;
+        }
+        total += area;
+        let centroid = (*a + *b + *c) / 3.0;
+        if n.dot(center - centroid) > 0.0 {
+            inward += area;
+        }
+    }
+    if total > 0.0 {
+        (inward / total) as f32
+    } else {
+        0.0
     }
 }
 
