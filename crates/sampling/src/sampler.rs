@@ -65,6 +65,26 @@ pub mod dims {
     /// Dimensions of one shading point's uses (technique choice to Russian roulette, 2 … 9); a
     /// path vertex at depth `d` offsets them by `d · PER_VERTEX`.
     pub const PER_VERTEX: u32 = 8;
+
+    /// The 2-D use that the 1-D use starting at `dimension` is a *selection* for, if it is one:
+    /// the light selection ([`LIGHT_SELECT`]) chooses the light that the point on the light
+    /// ([`LIGHT_POINT`]) samples, the lobe choice ([`BSDF_LOBE`]) the lobe that the BSDF
+    /// direction ([`BSDF_DIRECTION`]) samples, at every path vertex. A low-discrepancy sampler
+    /// draws such a pair as one 3-D point (see `veach_sampling::sobol`), so that the points that
+    /// select one light (or lobe) are themselves well stratified on it; all other uses are
+    /// independent of each other.
+    #[inline]
+    pub const fn selected_use(dimension: u32) -> Option<u32> {
+        if dimension < TECHNIQUE_CHOICE {
+            return None;
+        }
+        let role = (dimension - TECHNIQUE_CHOICE) % PER_VERTEX + TECHNIQUE_CHOICE;
+        if role == LIGHT_SELECT || role == BSDF_LOBE {
+            Some(dimension + 1)
+        } else {
+            None
+        }
+    }
 }
 
 /// A source of sample points for one pixel sample. Implementations are created for (seed,

@@ -3,8 +3,8 @@
 //! index shuffle in place of pbrt's spp-sized permutation).
 //!
 //! ## The point set of one use
-//! Every use of [`crate::dims`] draws from the first two Sobol dimensions, which form a
-//! (0, 2)-sequence in base 2: every block of 2ᵐ consecutive points starting at a multiple of 2ᵐ
+//! Every use of [`crate::dims`] (but a selection, below) draws from the first two Sobol
+//! dimensions, which form a (0, 2)-sequence in base 2: every block of 2ᵐ consecutive points starting at a multiple of 2ᵐ
 //! is a (0, m, 2)-net — each of the 2ᵐ elementary intervals `[a/2ⁱ, (a+1)/2ⁱ) × [b/2ʲ,
 //! (b+1)/2ʲ)` with `i + j = m` holds exactly one point. In pixel sample `s`, the `j`-th of the
 //! `count` draws of a use takes point number
@@ -50,25 +50,43 @@
 //! pixel only enters the seeds), so it needs neither; its per-pixel errors are independent (white)
 //! across pixels, which `tests/sobol_stats.rs` checks.
 //!
-//! ## Across uses
-//! Two different uses are *not* jointly stratified: their points are paired by independent index
-//! shuffles, so the 2-D projection of, say, the light selection and the first coordinate of the
-//! point on the light is a Latin hypercube (each of the 2ᵐ rows and columns holds one point, since
-//! both 1-D projections are stratified) randomly paired, not a net. No digital construction in
-//! base 2 can do better for a 2-D use and a third dimension: three generator matrices that were
-//! pairwise (0, 2)-sequences would need, at m = 2, three first rows whose first two entries are
-//! pairwise linearly independent in GF(2)² with a leading 1 each — `(1,0)` and `(1,1)` are the
-//! only two such vectors.
+//! ## A selection and what it selects: one 3-D point
+//! A light selection and the point on the chosen light (a lobe choice and the direction in the
+//! chosen lobe) are one decision in three dimensions: the estimate for one light depends on the
+//! points that selected it. So a selection ([`crate::dims::selected_use`]) is not padded as a
+//! use of its own: it takes Sobol dimension 2 of the *same* shuffled point number `n'` as the 2-D
+//! use it selects for (which takes dimensions 0 and 1), Owen-scrambled with its own seed.
+//! Dimensions 0, 1 and 2 of Sobol's sequence are a (1, 3)-sequence in base 2 (Sobol 1967: `t`
+//! is the sum of the primitive polynomials' degrees less one each, 0 + 0 + 1): every aligned
+//! block of 2ᵐ points is a (1, m, 3)-net, every elementary box of volume 2¹⁻ᵐ holding exactly two
+//! points, and Owen scrambling keeps it one (Owen 1995). The points that select a light of
+//! probability 2⁻ᵏ (a slab of dimension 2) are then a (1, m − k, 2)-net on that light's square,
+//! where padding gave a random subset of a net; the 2-D use itself stays a (0, m, 2)-net.
+//! Mitsuba 3 and pbrt-v4 get a similar joint stratification by re-using the remainder of the
+//! selection coordinate as a coordinate of the point (pbrt-v4's `SampleDiscrete(…, &uRemapped)`);
+//! a third coordinate instead keeps the estimators' dimension layout, and every draw of the
+//! independent sampler, unchanged. t = 1 is the best any base-2 construction can do here: three
+//! generator matrices that were pairwise (0, 2)-sequences would need, at m = 2, three first rows
+//! whose first two entries are pairwise linearly independent in GF(2)² with a leading 1 each —
+//! `(1,0)` and `(1,1)` are the only two such vectors.
+//!
+//! ## Across other uses
+//! Two different uses that are not a selection and its point (the camera jitter and the point
+//! on the light, the light point and the BSDF direction, the technique choice, Russian roulette,
+//! the uses of another path vertex) are *not* jointly stratified: their points are paired by
+//! independent index shuffles, so their 2-D projection is a Latin hypercube (each of the 2ᵐ rows
+//! and columns holds one point, since both 1-D projections are stratified) randomly paired, not
+//! a net.
 
 use crate::owen::{fixed_to_f32, laine_karras_permutation};
 use crate::rng::mix64;
-use crate::sampler::{Draw, PixelSampler, SampleKey, Sampler};
+use crate::sampler::{Draw, PixelSampler, SampleKey, Sampler, dims};
 use glam::Vec2;
 
 /// The direction numbers of Sobol dimension 1 (primitive polynomial `x + 1`, `m₁ = 1`), as 32-bit
 /// fixed point: `v₁ = 1/2`, `vₖ = vₖ₋₁ ⊕ (vₖ₋₁ / 2)`. Column `k` of the generator matrix; the
 /// matrix is Pascal's triangle mod 2. (Dimension 0 is the identity: van der Corput.)
-const fn direction_numbers() -> [u32; 32] {
+const fn direction_numbers_1() -> [u32; 32] {
     let mut v = [0u32; 32];
     v[0] = 1 << 31;
     let mut k = 1;
@@ -79,15 +97,34 @@ const fn direction_numbers() -> [u32; 32] {
     v
 }
 
+/// The direction numbers of Sobol dimension 2 (primitive polynomial `x² + x + 1`, initial
+/// `m₁ = 1, m₂ = 3` as in Joe & Kuo 2008, "Constructing Sobol sequences with better
+/// two-dimensional projections"), as 32-bit fixed point: `v₁ = 1/2`, `v₂ = 3/4`,
+/// `vₖ = vₖ₋₁ ⊕ vₖ₋₂ ⊕ (vₖ₋₂ / 4)` (Bratley & Fox 1988's recurrence for a degree-2 polynomial with
+/// middle coefficient 1), so `mₖ = 1, 3, 3, 9, 29, 23, …`.
+const fn direction_numbers_2() -> [u32; 32] {
+    let mut v = [0u32; 32];
+    v[0] = 1 << 31;
+    v[1] = 3 << 30;
+    let mut k = 2;
+    while k < 32 {
+        v[k] = v[k - 1] ^ v[k - 2] ^ (v[k - 2] >> 2);
+        k += 1;
+    }
+    v
+}
+
 /// The direction numbers of Sobol dimension 1 (primitive polynomial `x + 1`), as 32-bit fixed
 /// point: `v₁ = 1/2`, `vₖ = vₖ₋₁ ⊕ (vₖ₋₁ / 2)` (the columns of Pascal's triangle mod 2).
-pub const SOBOL_1_DIRECTIONS: [u32; 32] = direction_numbers();
+pub const SOBOL_1_DIRECTIONS: [u32; 32] = direction_numbers_1();
 
-/// Byte-wise tables of Sobol dimension 1 in the bit-reversed domain: entry `[b][v]` is the XOR of
-/// `reverse(SOBOL_1_DIRECTIONS[8b + t])` over the set bits `t` of byte value `v`, so a point is
-/// four table look-ups instead of one XOR per set bit of its index.
-const fn reversed_byte_tables() -> [[u32; 256]; 4] {
-    let v = direction_numbers();
+/// The direction numbers of Sobol dimension 2 (primitive polynomial `x² + x + 1`, `m = 1, 3, …`).
+pub const SOBOL_2_DIRECTIONS: [u32; 32] = direction_numbers_2();
+
+/// Byte-wise tables of a Sobol dimension in the bit-reversed domain: entry `[b][v]` is the XOR of
+/// `reverse(directions[8b + t])` over the set bits `t` of byte value `v`, so a point is four
+/// table look-ups instead of one XOR per set bit of its index.
+const fn reversed_byte_tables(v: [u32; 32]) -> [[u32; 256]; 4] {
     let mut t = [[0u32; 256]; 4];
     let mut b = 0;
     while b < 4 {
@@ -109,16 +146,23 @@ const fn reversed_byte_tables() -> [[u32; 256]; 4] {
     t
 }
 
-static SOBOL_1_REVERSED: [[u32; 256]; 4] = reversed_byte_tables();
+static SOBOL_1_REVERSED: [[u32; 256]; 4] = reversed_byte_tables(SOBOL_1_DIRECTIONS);
+static SOBOL_2_REVERSED: [[u32; 256]; 4] = reversed_byte_tables(SOBOL_2_DIRECTIONS);
 
-/// Sobol dimension 1 of point `index`, bit-reversed (digit d₁ in the lowest bit).
+/// A Sobol dimension of point `index` from its byte tables, bit-reversed (digit d₁ in the lowest
+/// bit).
 #[inline]
-fn sobol_1_reversed(index: u32) -> u32 {
-    let t = &SOBOL_1_REVERSED;
+fn sobol_reversed(t: &[[u32; 256]; 4], index: u32) -> u32 {
     t[0][(index & 0xff) as usize]
         ^ t[1][((index >> 8) & 0xff) as usize]
         ^ t[2][((index >> 16) & 0xff) as usize]
         ^ t[3][(index >> 24) as usize]
+}
+
+/// Sobol dimension 1 of point `index`, bit-reversed (digit d₁ in the lowest bit).
+#[inline]
+fn sobol_1_reversed(index: u32) -> u32 {
+    sobol_reversed(&SOBOL_1_REVERSED, index)
 }
 
 /// The unscrambled Sobol point `index` in dimensions 0 and 1, as 32-bit fixed point: dimension 0
@@ -127,6 +171,21 @@ fn sobol_1_reversed(index: u32) -> u32 {
 #[inline]
 pub fn sobol_2d(index: u32) -> [u32; 2] {
     [index.reverse_bits(), sobol_1_reversed(index).reverse_bits()]
+}
+
+/// The unscrambled Sobol point `index` in dimensions 0, 1 and 2 (32-bit fixed point): the first
+/// [`sobol_2d`], the third `⊕ₖ indexₖ · vₖ₊₁` with `v` = [`SOBOL_2_DIRECTIONS`]. Every aligned
+/// block of 2ᵐ points is a (1, m, 3)-net (every elementary box of volume 2¹⁻ᵐ holds exactly two
+/// points), and its projection on dimensions 0 and 2 or 1 and 2 a (1, m, 2)-net; dimensions 0
+/// and 1 stay a (0, m, 2)-net.
+#[inline]
+pub fn sobol_3d(index: u32) -> [u32; 3] {
+    let [x, y] = sobol_2d(index);
+    [
+        x,
+        y,
+        sobol_reversed(&SOBOL_2_REVERSED, index).reverse_bits(),
+    ]
 }
 
 /// The three scramble seeds of one use in one pixel: the index shuffle and the two coordinates'
@@ -201,6 +260,23 @@ fn owen_sobol_2d_reversed(reversed_index: u32, seeds: &UseSeeds) -> [u32; 2] {
     [(both >> 32) as u32, both as u32]
 }
 
+/// The selection coordinate of the shuffled, Owen-scrambled Sobol point `index` of the use
+/// whose seeds are `seeds` (32-bit fixed point): Sobol dimension 2 of the same shuffled number
+/// `n' = owen(index, seeds.shuffle)` as [`owen_sobol_2d`]'s two coordinates, Owen-scrambled with
+/// its own seed `z_seed`. Together they are the point `owen(sobol₀₁₂(n'))` of an Owen-scrambled
+/// (1, 3)-sequence.
+#[inline]
+pub fn owen_sobol_selection(index: u32, seeds: &UseSeeds, z_seed: u32) -> u32 {
+    owen_sobol_selection_reversed(index.reverse_bits(), seeds.shuffle, z_seed)
+}
+
+/// [`owen_sobol_selection`] of the point whose number, bit-reversed, is `reversed_index`.
+#[inline]
+fn owen_sobol_selection_reversed(reversed_index: u32, shuffle: u32, z_seed: u32) -> u32 {
+    let shuffled = laine_karras_permutation(reversed_index, shuffle).reverse_bits();
+    laine_karras_permutation(sobol_reversed(&SOBOL_2_REVERSED, shuffled), z_seed).reverse_bits()
+}
+
 /// Owen-scrambled Sobol points, padded per use (see the module documentation): the sampler of one
 /// pixel sample, for any number of samples per pixel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -223,10 +299,10 @@ impl SobolSampler {
         }
     }
 
-    /// The point number `n = sample_index · count + index` of a draw (low 32 bits, bit-reversed)
-    /// and the seeds of its use.
+    /// The point number `n = sample_index · count + index` of a draw: its low 32 bits,
+    /// bit-reversed, and its epoch `n >> 32`.
     #[inline]
-    fn point(&self, draw: Draw) -> (u32, UseSeeds) {
+    fn point(&self, draw: Draw) -> (u32, u32) {
         debug_assert!(
             draw.index < draw.count.max(1),
             "draw {} of {}",
@@ -235,29 +311,35 @@ impl SobolSampler {
         );
         if draw.count == 1 && draw.index == 0 {
             // The common single draw: n = sample_index.
-            return (
-                self.reversed_index,
-                UseSeeds::derive(self.pixel_hash, draw.dimension, 0),
-            );
+            return (self.reversed_index, 0);
         }
         let n = self.index as u64 * draw.count as u64 + draw.index as u64;
-        (
-            (n as u32).reverse_bits(),
-            UseSeeds::derive(self.pixel_hash, draw.dimension, (n >> 32) as u32),
-        )
+        ((n as u32).reverse_bits(), (n >> 32) as u32)
     }
 }
 
 impl Sampler for SobolSampler {
+    /// A selection use ([`dims::selected_use`]) is the third coordinate of the point of the use
+    /// it selects for ([`owen_sobol_selection`], with the selected use's index shuffle and its
+    /// own coordinate scramble); every other 1-D use is the first coordinate of its own point.
     #[inline]
     fn sample_1d(&mut self, draw: Draw) -> f32 {
-        let (reversed, seeds) = self.point(draw);
-        fixed_to_f32(owen_sobol_1d_reversed(reversed, &seeds))
+        let (reversed, epoch) = self.point(draw);
+        let own = UseSeeds::derive(self.pixel_hash, draw.dimension, epoch);
+        let v = match dims::selected_use(draw.dimension) {
+            Some(selected) => {
+                let shuffle = UseSeeds::derive(self.pixel_hash, selected, epoch).shuffle;
+                owen_sobol_selection_reversed(reversed, shuffle, own.x)
+            }
+            None => owen_sobol_1d_reversed(reversed, &own),
+        };
+        fixed_to_f32(v)
     }
 
     #[inline]
     fn sample_2d(&mut self, draw: Draw) -> Vec2 {
-        let (reversed, seeds) = self.point(draw);
+        let (reversed, epoch) = self.point(draw);
+        let seeds = UseSeeds::derive(self.pixel_hash, draw.dimension, epoch);
         let [x, y] = owen_sobol_2d_reversed(reversed, &seeds);
         Vec2::new(fixed_to_f32(x), fixed_to_f32(y))
     }
@@ -352,6 +434,15 @@ mod tests {
             );
             assert_eq!(smp.sample_1d(Draw::new(dims::LIGHT_POINT, j, count)), p.x);
             assert_eq!(owen_sobol_1d(n as u32, &seeds), x);
+            // The light selection: dimension 2 of the light point's shuffled number, with the
+            // selection's own coordinate scramble.
+            let own = UseSeeds::derive(h, dims::LIGHT_SELECT, (n >> 32) as u32);
+            let z = owen_sobol_selection(n as u32, &seeds, own.x);
+            assert_eq!(
+                smp.sample_1d(Draw::new(dims::LIGHT_SELECT, j, count)),
+                fixed_to_f32(z),
+                "selection s={s} j={j}"
+            );
         }
         // Past 2³² points the scramble changes: the same low 32 bits, another epoch.
         let a = UseSeeds::derive(h, dims::LIGHT_POINT, 0);
@@ -359,10 +450,93 @@ mod tests {
         assert_ne!(a, b);
     }
 
+    /// The first points of Sobol dimension 2: `m = 1, 3, 3, 9, 29, 23` (Joe & Kuo's initial
+    /// numbers 1, 3 and the recurrence of `x² + x + 1`), so points 1, 2, 4 are v₁ = .1, v₂ = .11,
+    /// v₃ = .011 and point 3 is v₁ ⊕ v₂ = .01.
+    #[test]
+    fn sobol_dimension_2_first_points() {
+        let m: Vec<u32> = (0..6).map(|k| SOBOL_2_DIRECTIONS[k] >> (31 - k)).collect();
+        assert_eq!(m, [1, 3, 3, 9, 29, 23]);
+        let z = |i: u32| sobol_3d(i)[2] as f64 / 4_294_967_296.0;
+        assert_eq!(
+            [z(0), z(1), z(2), z(3), z(4)],
+            [0.0, 0.5, 0.75, 0.25, 0.375]
+        );
+        for i in [0u32, 1, 77, 123_456, u32::MAX] {
+            assert_eq!(sobol_3d(i)[..2], sobol_2d(i));
+        }
+    }
+
+    /// Unscrambled, every aligned block of 2ᵐ points of dimensions 0, 1, 2 is a (1, m, 3)-net:
+    /// every elementary box 2⁻ᵃ × 2⁻ᵇ × 2⁻ᶜ of volume 2¹⁻ᵐ holds exactly two points (m ≤ 10, for
+    /// blocks at a few offsets). Not a (0, m, 3)-net from m = 2 on (none exists in base 2).
+    #[test]
+    fn unscrambled_blocks_of_three_dimensions_are_1_nets() {
+        for m in 1..=10u32 {
+            for block in [0u32, 1, 7, 12345] {
+                let start = block.wrapping_mul(1 << m);
+                let pts: Vec<[u32; 3]> = (0..1u32 << m).map(|i| sobol_3d(start + i)).collect();
+                let q = m - 1;
+                for a in 0..=q {
+                    for b in 0..=q - a {
+                        let c = q - a - b;
+                        let mut count = vec![0u8; 1 << q];
+                        for p in &pts {
+                            let cx = if a == 0 { 0 } else { p[0] >> (32 - a) };
+                            let cy = if b == 0 { 0 } else { p[1] >> (32 - b) };
+                            let cz = if c == 0 { 0 } else { p[2] >> (32 - c) };
+                            count[((cx << (b + c)) | (cy << c) | cz) as usize] += 1;
+                        }
+                        assert!(
+                            count.iter().all(|&k| k == 2),
+                            "m={m} block={block} box 2^-{a} x 2^-{b} x 2^-{c}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// Selections are the uses right before the 2-D use they select for, at every depth.
+    #[test]
+    fn selections_select_for_the_next_use() {
+        assert_eq!(
+            dims::selected_use(dims::LIGHT_SELECT),
+            Some(dims::LIGHT_POINT)
+        );
+        assert_eq!(
+            dims::selected_use(dims::BSDF_LOBE),
+            Some(dims::BSDF_DIRECTION)
+        );
+        for d in 0..4 {
+            let o = d * dims::PER_VERTEX;
+            assert_eq!(
+                dims::selected_use(dims::LIGHT_SELECT + o),
+                Some(dims::LIGHT_POINT + o)
+            );
+            assert_eq!(
+                dims::selected_use(dims::BSDF_LOBE + o),
+                Some(dims::BSDF_DIRECTION + o)
+            );
+            for u in [
+                dims::TECHNIQUE_CHOICE,
+                dims::LIGHT_POINT,
+                dims::LIGHT_POINT + 1,
+                dims::BSDF_DIRECTION,
+                dims::BSDF_DIRECTION + 1,
+                dims::ROULETTE,
+            ] {
+                assert_eq!(dims::selected_use(u + o), None, "dimension {}", u + o);
+            }
+        }
+        assert_eq!(dims::selected_use(dims::CAMERA), None);
+        assert_eq!(dims::selected_use(dims::CAMERA + 1), None);
+    }
+
     #[test]
     fn one_d_is_the_first_coordinate_of_two_d() {
         let s = SobolSampler::new(3, 17, 5);
-        for d in [0u32, 3, 4, 100] {
+        for d in [0u32, 2, 4, 9, 100] {
             let draw = Draw::new(d, 2, 3);
             let mut a = s;
             let mut b = s;

@@ -10,20 +10,26 @@
 //! * **any prefix length** `N` (a sample count that is not a power of two, or a `--time` render
 //!   stopped anywhere): every elementary interval of area 2⁻ᵐ holds between `⌊N/2ᵐ⌋` and
 //!   `⌊N/2ᵐ⌋ + popcount(N mod 2ᵐ)` points;
-//! * **across uses** only what padding can give: the 2-D projection of two different uses (the
-//!   light selection and the point on the light of the same light sample, …) is a Latin
-//!   hypercube at every 2ᵐ — each row and each column one point — but *not* a net (two uses
-//!   are paired by independent shuffles; no base-2 digital construction can make a 2-D use and
-//!   a third dimension pairwise (0, 2)-sequences, see the module documentation). Their
-//!   independence is tested in `sobol_stats.rs`.
+//! * **a selection and what it selects** (the light selection and the point on the light, the
+//!   lobe choice and the BSDF direction: `dims::selected_use`) are one 3-D point: every aligned
+//!   block of 2ᵐ of them is a (1, m, 3)-net — every elementary box of volume 2¹⁻ᵐ holds exactly
+//!   two points (t = 1 is the best any base-2 construction can do with a (0, 2) pair in it, see
+//!   the module documentation of `veach_sampling::sobol`);
+//! * **across other uses** only what padding can give: the 2-D projection of two different uses
+//!   (the camera jitter and the point on the light of the same pixel sample, …) is a Latin
+//!   hypercube at every 2ᵐ — each row and each column one point — but *not* a net (the uses are
+//!   paired by independent shuffles). Their independence is tested in `sobol_stats.rs`.
 //!
-//! Negative twins: independent points, an Owen scramble that forgot the bit reversal, and an index
-//! shuffle that forgot it, must each fail the test that guards against them.
+//! Negative twins: independent points, an Owen scramble that forgot the bit reversal, an index
+//! shuffle that forgot it, and a selection padded as a use of its own, must each fail the test
+//! that guards against them.
 
 use glam::Vec2;
 use veach_sampling::owen::{fixed_to_f32, laine_karras_permutation, owen_scramble};
-use veach_sampling::sobol::{UseSeeds, pixel_hash, sobol_2d};
-use veach_sampling::{Draw, IndependentSampler, PixelSampler, SampleKey, SobolSampler, dims};
+use veach_sampling::sobol::{UseSeeds, owen_sobol_selection, pixel_hash, sobol_2d};
+use veach_sampling::{
+    Draw, IndependentSampler, PixelSampler, SampleKey, Sampler, SobolSampler, dims,
+};
 
 /// 2-D uses, including path vertices at depths 1 and 3.
 const USES_2D: [(&str, u32); 5] = [
@@ -368,7 +374,112 @@ fn pairs_across_uses_are_latin_hypercubes() {
     println!("cross-use 16-point blocks that are also (0,4,2)-nets: {nets} of {blocks}");
 }
 
+/// The selections and the 2-D uses they select for (`dims::selected_use`), at depths 0 and 2.
+const SELECTIONS: [(&str, u32); 4] = [
+    ("light select + light point", dims::LIGHT_SELECT),
+    ("bsdf lobe + bsdf direction", dims::BSDF_LOBE),
+    (
+        "light select + light point, depth 2",
+        dims::LIGHT_SELECT + 2 * dims::PER_VERTEX,
+    ),
+    (
+        "bsdf lobe + bsdf direction, depth 1",
+        dims::BSDF_LOBE + dims::PER_VERTEX,
+    ),
+];
+
+/// The 3-D points (point.x, point.y, selection) of a selection use and the use it selects for,
+/// ordered by `n = s · count + j`, as 24-bit fixed point. `padded`: the negative twin, whose
+/// selection is a use of its own (its own index shuffle), as every other 1-D use.
+fn selection_points(key: SampleKey, sel: u32, count: u32, spp: u32, padded: bool) -> Vec<[u32; 3]> {
+    let mut pts = Vec::with_capacity((spp * count) as usize);
+    for s in 0..spp {
+        let k = SampleKey { index: s, ..key };
+        let mut smp = SobolSampler::for_sample(&k);
+        for j in 0..count {
+            let z = if padded {
+                let n = s * count + j;
+                let own = UseSeeds::derive(pixel_hash(k.seed, k.pixel()), sel, 0);
+                fixed_to_f32(owen_sobol_selection(n, &own, own.x))
+            } else {
+                smp.sample_1d(Draw::new(sel, j, count))
+            };
+            let p = smp.sample_2d(Draw::new(sel + 1, j, count));
+            pts.push([fixed(p.x), fixed(p.y), fixed(z)]);
+        }
+    }
+    pts
+}
+
+/// Err(box) unless `pts` (2ᵐ of them, m ≥ 1) is a (1, m, 3)-net: every elementary box
+/// 2⁻ᵃ × 2⁻ᵇ × 2⁻ᶜ of volume 2¹⁻ᵐ holds exactly two points.
+fn net_1_3(pts: &[[u32; 3]]) -> Result<(), String> {
+    assert!(pts.len().is_power_of_two() && pts.len() >= 2);
+    let q = pts.len().trailing_zeros() - 1;
+    for a in 0..=q {
+        for b in 0..=q - a {
+            let c = q - a - b;
+            let mut counts = vec![0u32; 1 << q];
+            for p in pts {
+                let cell = ((p[0] >> (24 - a)) << (b + c))
+                    | ((p[1] >> (24 - b)) << c)
+                    | (p[2] >> (24 - c));
+                counts[cell as usize] += 1;
+            }
+            if let Some(k) = counts.iter().find(|&&k| k != 2) {
+                return Err(format!(
+                    "{} points, box 2^-{a} x 2^-{b} x 2^-{c}: a box holds {k}",
+                    pts.len()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A selection and the point it selects for are one Owen-scrambled (1, 3)-sequence: every
+/// aligned block of 2ᵐ of their points (m = 1 … 10) is a (1, m, 3)-net, for one and for several
+/// draws per pixel sample. So the points that select a light of probability 2⁻ᵏ are a
+/// (1, m − k, 2)-net on that light's square; the point's own two coordinates stay a
+/// (0, m, 2)-net (`every_2d_use_is_a_net_at_every_power_of_two`).
+#[test]
+fn selection_and_selected_point_are_a_3d_net() {
+    for count in [1u32, 3, 300] {
+        for key in keys() {
+            for (name, sel) in SELECTIONS {
+                let pts = selection_points(key, sel, count, spp_for(count), false);
+                for m in 1..=MAX_M {
+                    for (b, block) in pts.chunks_exact(1 << m).enumerate() {
+                        if let Err(e) = net_1_3(block) {
+                            panic!("{name}, count {count}, {key:?}, block {b} of 2^{m}: {e}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 // ---- negative twins ----
+
+/// A selection padded like every other use (its own index shuffle) is only a Latin hypercube
+/// with the point it selects for: the (1, m, 3)-net test must catch it.
+#[test]
+fn padded_selection_fails_the_3d_net_test() {
+    for key in keys() {
+        for (name, sel) in SELECTIONS {
+            let pts = selection_points(key, sel, 1, 1 << MAX_M, true);
+            let failed = (1..=MAX_M).any(|m| {
+                pts.chunks_exact(1 << m)
+                    .any(|block| net_1_3(block).is_err())
+            });
+            assert!(
+                failed,
+                "{name} {key:?}: a padded selection kept every 3-D net"
+            );
+        }
+    }
+}
 
 #[test]
 fn independent_points_fail_the_net_and_latin_hypercube_tests() {

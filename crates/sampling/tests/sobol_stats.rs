@@ -17,7 +17,7 @@ use veach_sampling::{
 };
 
 /// Positive statistical cases in this file (for the Šidák correction).
-const CASES: usize = 53;
+const CASES: usize = 50;
 
 fn alpha() -> f64 {
     sidak(0.01, CASES)
@@ -49,6 +49,9 @@ enum Which {
     Truncated8,
     /// The coordinates' scramble without its bit reversal (not nested).
     ScrambleUnreversed,
+    /// A selection (`dims::selected_use`) padded as a use of its own, with its own index
+    /// shuffle, instead of the third coordinate of the point it selects for.
+    PaddedSelection,
 }
 
 struct Twin {
@@ -340,7 +343,8 @@ fn negative_uses_sharing_a_scramble_fail_the_independence_test() {
 /// two flips agree: C ~ Binomial(32, ½), E[(C − 16)²] = 8 exactly — for an ideal nested scramble.
 /// (Per-point independence cannot see the pairing: without the shuffle every point is still
 /// uniform and independent of the other use, but C is 0 or 32.) z-test of the mean of (C − 16)²
-/// over 64 × 64 pixels.
+/// over 64 × 64 pixels. A selection and the point it selects for share their shuffle by design
+/// (C = 16 exactly): `tests/sobol.rs` checks that pair as one (1, m, 3)-net instead.
 fn pairing(which: Which, a: Coord, b: Coord) -> (f64, String) {
     let n = 64;
     let mut d = Vec::new();
@@ -363,9 +367,17 @@ fn pairing(which: Which, a: Coord, b: Coord) -> (f64, String) {
     )
 }
 
+/// The pairs of [`CROSS`] that are different uses (padded), not a selection and its point.
+fn padded_pairs() -> impl Iterator<Item = &'static (Coord, Coord, u32)> {
+    CROSS[..7]
+        .iter()
+        .filter(|(a, b, _)| dims::selected_use(a.1) != Some(b.1))
+}
+
 #[test]
 fn uses_are_paired_by_independent_shuffles() {
-    for (a, b, _) in &CROSS[..7] {
+    assert_eq!(padded_pairs().count(), 4);
+    for (a, b, _) in padded_pairs() {
         let (p, what) = pairing(Which::Sobol, *a, *b);
         println!("pairing {} / {}: {what}", a.0, b.0);
         assert!(p >= alpha(), "pairing {} / {}: {what}", a.0, b.0);
@@ -374,7 +386,7 @@ fn uses_are_paired_by_independent_shuffles() {
 
 #[test]
 fn negative_unshuffled_uses_fail_the_pairing_test() {
-    for (a, b, _) in &CROSS[..7] {
+    for (a, b, _) in padded_pairs() {
         let (p, what) = pairing(Which::Unshuffled, *a, *b);
         println!("twin pairing {} / {}: {what}", a.0, b.0);
         assert!(p < alpha(), "unshuffled {} / {} passed: {what}", a.0, b.0);
@@ -525,6 +537,14 @@ fn rate_integrands() -> Vec<(&'static str, Integrand, f64)> {
             E - 1.0,
         ),
         (
+            "e^select x smooth(light point), one 3-D point",
+            |s, _, _| {
+                let u = s.sample_1d(Draw::once(dims::LIGHT_SELECT)) as f64;
+                u.exp() * smooth(s.sample_2d(Draw::once(dims::LIGHT_POINT)))
+            },
+            (E - 1.0) * (E - 2.0),
+        ),
+        (
             "smooth(light point) + smooth(bsdf direction)",
             |s, _, _| {
                 smooth(s.sample_2d(Draw::once(dims::LIGHT_POINT)))
@@ -556,6 +576,16 @@ fn convergence_rate_on_smooth_integrands() {
     };
     let s = slope(Which::Sobol, product, (E - 2.0) * (E - 2.0));
     println!("Sobol relMSE slope, smooth(light point) x smooth(bsdf direction): {s:.3}");
+}
+
+/// With the selection padded as a use of its own, selection and point are paired randomly and
+/// the product's interaction term converges as N⁻¹: the joint rate must be lost.
+#[test]
+fn negative_padded_selection_fails_the_rate_test() {
+    let (name, f, exact) = rate_integrands().swap_remove(2);
+    let s = slope(Which::PaddedSelection, f, exact);
+    println!("twin PaddedSelection relMSE slope, {name}: {s:.3}");
+    assert!(s >= -2.0, "a padded selection kept the joint rate: {s}");
 }
 
 #[test]
