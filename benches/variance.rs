@@ -5,7 +5,13 @@
 //!                                           #   ~6 min once the references are cached)
 //! cargo bench --bench variance -- --quick   # a small one (~40 s, ~15 s cached)
 //! cargo bench --bench variance -- --fresh   # re-render the cached references too
+//! cargo bench --bench variance -- --samplers [--quick]   # only the sampler axis
 //! ```
+//!
+//! Every run starts with the sampler axis (`variance/samplers.rs`: Sobol against independent
+//! at 64 spp, 8 seeds, veach-mis and Cornell 1 + 1 and veach-mis 300 + 300, against Sobol
+//! references of other seeds; `samplers.csv`, `samplers-table.md`); the strategy tables below
+//! use the independent sampler.
 //!
 //! The harness is our own (`harness = false`); criterion-style flags that cargo passes
 //! (`--bench`) and anything else unknown are ignored with a note. Rayon uses every core.
@@ -115,6 +121,8 @@ mod plot;
 mod regions;
 #[path = "variance/report.rs"]
 mod report;
+#[path = "variance/samplers.rs"]
+mod samplers;
 
 use glam::Vec3;
 use std::cell::Cell;
@@ -298,6 +306,8 @@ struct Options {
     quick: bool,
     fresh: bool,
     png_text: bool,
+    /// Only the sampler axis (`samplers.rs`).
+    samplers_only: bool,
 }
 
 fn parse_options() -> Option<Options> {
@@ -305,19 +315,22 @@ fn parse_options() -> Option<Options> {
         quick: false,
         fresh: false,
         png_text: true,
+        samplers_only: false,
     };
     for arg in std::env::args().skip(1) {
         match arg.as_str() {
             "--quick" => o.quick = true,
             "--fresh" => o.fresh = true,
             "--no-png-text" => o.png_text = false,
+            "--samplers" => o.samplers_only = true,
             "--bench" => {}
             "-h" | "--help" => {
                 println!(
                     "usage: cargo bench --bench variance [-- --quick] [--fresh] [--no-png-text]\n\
                      --quick        small workload (< 1 min on 2 cores)\n\
                      --fresh        re-render the cached references\n\
-                     --no-png-text  draw the PNG charts without text (no font needed)"
+                     --no-png-text  draw the PNG charts without text (no font needed)\n\
+                     --samplers     only the sampler axis (sobol vs independent at 64 spp)"
                 );
                 return None;
             }
@@ -445,7 +458,7 @@ pub struct Cost {
     pub cpu: f64,
 }
 
-/// Renders and times one image.
+/// Renders and times one image with the independent sampler (the strategy tables).
 pub fn timed_render(
     scene: &Loaded,
     strategy: Strategy,
@@ -453,8 +466,20 @@ pub fn timed_render(
     spp: u32,
     seed: u64,
 ) -> (Film, Cost) {
+    timed_render_with(scene, strategy, size, spp, seed, SamplerKind::Independent)
+}
+
+/// Renders and times one image with `sampler`.
+pub fn timed_render_with(
+    scene: &Loaded,
+    strategy: Strategy,
+    size: (u32, u32),
+    spp: u32,
+    seed: u64,
+    sampler: SamplerKind,
+) -> (Film, Cost) {
     let settings = RenderSettings {
-        sampler: SamplerKind::Independent,
+        sampler,
         width: size.0,
         height: size.1,
         spp,
@@ -795,6 +820,18 @@ fn main() -> Result<()> {
         rendered: Cell::new(0),
         seconds: Cell::new(0.0),
     };
+    let sampler_rows = samplers::run(options.quick, &cache)?;
+    let header = format!(
+        "Sampler axis ({} run, {} threads, load average {load_before} -> {}, {:.0} s so far)",
+        budget.name,
+        rayon::current_num_threads(),
+        load_average(),
+        start.elapsed().as_secs_f64()
+    );
+    samplers::write(&sampler_rows, &out, &header)?;
+    if options.samplers_only {
+        return Ok(());
+    }
     let mut results = Vec::new();
     for spec in SCENES {
         results.push(run_scene(spec, &budget, &cache)?);

@@ -1,0 +1,336 @@
+//! The sampler axis of the variance benchmark: relMSE at 64 spp with each [`SamplerKind`], on
+//! the rows of issue 12's "Done means" (veach-mis 1 + 1, the Cornell box 1 + 1, and veach-mis
+//! with the lecture's 300 + 300 on a small image).
+//!
+//! ```text
+//! cargo bench --bench variance -- --samplers            # only this section (full sizes)
+//! cargo bench --bench variance -- --samplers --quick    # only this section, small
+//! ```
+//!
+//! ## What is measured
+//!
+//! For every row, sampler and seed `1 ..= seeds` one render at [`SPP`] spp (balance heuristic,
+//! one pass), and its relMSE against a converged reference: `rel_mse` over the pixels that are
+//! not within a pixel of an emitter seen directly (the metric of the strategy tables; those
+//! pixels hold the anti-aliasing noise of a light's silhouette), `rel_mse_image` over the whole
+//! image ([`veach::image_io::compare`]). Randomised QMC is random only through its scramble, so
+//! its error is measured across seeds, never from the spread within a pixel.
+//!
+//! **The references are never a prefix of a sequence under test.** Each row has two, rendered
+//! with the Sobol sampler at `ref_spp` and seeds [`REF_SEEDS`] (neither is a test seed, so their
+//! scrambles are independent of every render measured). The first is the reference; the second
+//! only measures it: for two independent references of equal error, `relMSE(ref₁, ref₀) ≈ 2 ·
+//! err(ref)`, so the bench prints `err(ref) ≈ relMSE(ref₁, ref₀) / 2` and how many times smaller
+//! it is than the median relMSE of the best sampler — the issue asks for ≥ 10×. That estimated
+//! error is *not* subtracted from the reported numbers (it would only lower them).
+//!
+//! Reported: median and mean relMSE over the seeds for each sampler, the ratio Sobol /
+//! independent of the medians and of the means, samples/s from the median CPU time (all threads,
+//! `clock_gettime(CLOCK_PROCESS_CPUTIME_ID)`) and its ratio. Renders interleave the samplers
+//! within each seed. Outputs `samplers.csv` and `samplers-table.md` next to the other outputs.
+
+use crate::{
+    Cache, Fnv, Loaded, Result, load_average, load_file, median, regions, rel_mse_masked, root,
+    timed_render_with,
+};
+use veach::image_io::{RenderInfo, RgbImage, read_exr, write_exr};
+use veach::integrator::{Strategy, WeightKind};
+use veach::sampling::SamplerKind;
+use veach::scene::TriangleSampling;
+
+/// Samples per pixel of every measured render (the issue's 64).
+pub const SPP: u32 = 64;
+/// Seeds of the two references of a row (the test renders use 1 ..= seeds).
+pub const REF_SEEDS: [u64; 2] = [0x5EED_5AB0_0000_0000, 0x5EED_5AB0_0000_0001];
+
+/// One row: a scene, an estimator, a size.
+#[derive(Clone, Copy, Debug)]
+pub struct Row {
+    /// Short name used in files and tables.
+    pub id: &'static str,
+    /// The scene file, relative to the package root.
+    pub path: &'static str,
+    /// n_L = n_B, balance heuristic.
+    pub samples: u32,
+    /// Resolution.
+    pub size: (u32, u32),
+    /// spp of the references.
+    pub ref_spp: u32,
+}
+
+/// The rows and seed count of a run.
+pub fn rows(quick: bool) -> (Vec<Row>, u32) {
+    let (mis, cornell, mis300, ref_spp, ref300, seeds) = if quick {
+        ((96, 54), (64, 64), (16, 9), 2048, 512, 8)
+    } else {
+        ((160, 90), (128, 128), (32, 18), 4096, 1024, 8)
+    };
+    let row = |id, path, samples, size, ref_spp| Row {
+        id,
+        path,
+        samples,
+        size,
+        ref_spp,
+    };
+    (
+        vec![
+            row(
+                "veach-mis 1+1",
+                "assets/veach-mis/scene.toml",
+                1,
+                mis,
+                ref_spp,
+            ),
+            row(
+                "cornell-box 1+1",
+                "assets/cornell-box/scene.toml",
+                1,
+                cornell,
+                ref_spp,
+            ),
+            row(
+                "veach-mis 300+300",
+                "assets/veach-mis/scene.toml",
+                300,
+                mis300,
+                ref300,
+            ),
+        ],
+        seeds,
+    )
+}
+
+fn strategy(row: &Row) -> Strategy {
+    Strategy::Multi {
+        weight: WeightKind::Balance,
+        light_samples: row.samples,
+        bsdf_samples: row.samples,
+    }
+}
+
+fn image(row: &Row, film: &veach::integrator::Film) -> RgbImage {
+    RgbImage {
+        width: row.size.0 as usize,
+        height: row.size.1 as usize,
+        pixels: film.mean(),
+    }
+}
+
+/// A Sobol reference of `row` at seed `seed`, from the cache or rendered and cached.
+fn reference(cache: &Cache, key: Fnv, scene: &Loaded, row: &Row, seed: u64) -> Result<RgbImage> {
+    let s = strategy(row);
+    let hash = key
+        .bytes(b"veach sampler-axis reference v1")
+        .bytes(&row.size.0.to_le_bytes())
+        .bytes(&row.size.1.to_le_bytes())
+        .bytes(&row.ref_spp.to_le_bytes())
+        .bytes(&seed.to_le_bytes())
+        .bytes(format!("{s:?} sobol").as_bytes())
+        .finish();
+    let path = cache.dir.join(format!("ref-{hash:016x}.exr"));
+    if !cache.fresh && path.exists() {
+        if let Ok(img) = read_exr(&path) {
+            if (img.width, img.height) == (row.size.0 as usize, row.size.1 as usize) {
+                println!("  reference {} seed {seed:#x}: cached", row.id);
+                return Ok(img);
+            }
+        }
+    }
+    let (film, cost) = timed_render_with(scene, s, row.size, row.ref_spp, seed, SamplerKind::Sobol);
+    cache.rendered.set(cache.rendered.get() + 1);
+    cache.seconds.set(cache.seconds.get() + cost.wall);
+    let img = image(row, &film);
+    let mut info = RenderInfo::new(row.id, film.spp, seed, s);
+    info.render_time = cost.wall;
+    write_exr(&path, img.width, img.height, &img.pixels, None, &[], &info)?;
+    println!(
+        "  reference {} seed {seed:#x}: rendered {} spp in {:.1} s",
+        row.id, row.ref_spp, cost.wall
+    );
+    Ok(img)
+}
+
+/// One measured render.
+#[derive(Clone, Debug)]
+pub struct Measure {
+    /// Row id.
+    pub row: &'static str,
+    /// Sampler.
+    pub sampler: SamplerKind,
+    /// Seed.
+    pub seed: u64,
+    /// Wall time.
+    pub seconds: f64,
+    /// CPU time of all threads.
+    pub cpu_seconds: f64,
+    /// relMSE without the pixels next to emitters seen directly.
+    pub rel_mse: f64,
+    /// relMSE of the whole image.
+    pub rel_mse_image: f64,
+}
+
+/// What one row measured.
+pub struct RowResult {
+    /// The row.
+    pub row: Row,
+    /// Every render.
+    pub measures: Vec<Measure>,
+    /// `relMSE(ref₁, ref₀) / 2` (metric pixels, whole image): the reference's own error.
+    pub ref_error: (f64, f64),
+    /// Pixels in the metric.
+    pub metric_pixels: usize,
+}
+
+/// Runs the sampler axis.
+pub fn run(quick: bool, cache: &Cache) -> Result<Vec<RowResult>> {
+    let (rows, seeds) = rows(quick);
+    let mut out = Vec::new();
+    for row in rows {
+        println!(
+            "{} ({}x{}, {SPP} spp, {seeds} seeds):",
+            row.id, row.size.0, row.size.1
+        );
+        let path = root().join(row.path);
+        let mut key = Fnv::default().bytes(&std::fs::read(&path)?);
+        if row.path.contains("cornell") {
+            for inc in ["CornellBox-Original.obj", "CornellBox-Original.mtl"] {
+                key = key.bytes(&std::fs::read(path.with_file_name(inc))?);
+            }
+        }
+        let scene = load_file(&path, TriangleSampling::SolidAngle, row.size)?;
+        let refs = [
+            reference(cache, key, &scene, &row, REF_SEEDS[0])?,
+            reference(cache, key, &scene, &row, REF_SEEDS[1])?,
+        ];
+        let footprint =
+            regions::with_emitter_margin(&regions::classify(&scene, row.size), row.size);
+        let metric: Vec<usize> = (0..footprint.len())
+            .filter(|&i| footprint[i] != regions::Footprint::Emitter)
+            .collect();
+        let ref_error = (
+            rel_mse_masked(&refs[1].pixels, &refs[0].pixels, metric.iter().copied()) / 2.0,
+            veach::image_io::compare(&refs[1], &refs[0])?.rel_mse / 2.0,
+        );
+        let _ = timed_render_with(&scene, strategy(&row), row.size, 2, 0, SamplerKind::Sobol);
+        let mut measures = Vec::new();
+        for seed in 1..=seeds as u64 {
+            for sampler in SamplerKind::ALL {
+                let (film, cost) =
+                    timed_render_with(&scene, strategy(&row), row.size, SPP, seed, sampler);
+                let img = image(&row, &film);
+                measures.push(Measure {
+                    row: row.id,
+                    sampler,
+                    seed,
+                    seconds: cost.wall,
+                    cpu_seconds: cost.cpu,
+                    rel_mse: rel_mse_masked(&img.pixels, &refs[0].pixels, metric.iter().copied()),
+                    rel_mse_image: veach::image_io::compare(&img, &refs[0])?.rel_mse,
+                });
+            }
+        }
+        println!("  done (load {})", load_average());
+        let r = RowResult {
+            row,
+            measures,
+            ref_error,
+            metric_pixels: metric.len(),
+        };
+        for line in table_rows(&r) {
+            println!("  {line}");
+        }
+        out.push(r);
+    }
+    Ok(out)
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Per-sampler summary of a row: (median relMSE, mean relMSE, median image relMSE, mean image
+/// relMSE, samples/s from the median CPU time).
+fn summary(r: &RowResult, sampler: SamplerKind) -> [f64; 5] {
+    let m: Vec<&Measure> = r.measures.iter().filter(|m| m.sampler == sampler).collect();
+    let rel: Vec<f64> = m.iter().map(|m| m.rel_mse).collect();
+    let img: Vec<f64> = m.iter().map(|m| m.rel_mse_image).collect();
+    let cpu: Vec<f64> = m.iter().map(|m| m.cpu_seconds).collect();
+    let samples = (r.row.size.0 * r.row.size.1 * SPP) as f64;
+    [
+        median(&rel),
+        mean(&rel),
+        median(&img),
+        mean(&img),
+        samples / median(&cpu),
+    ]
+}
+
+/// The markdown rows of one row result (two samplers and the ratio).
+fn table_rows(r: &RowResult) -> Vec<String> {
+    let s = summary(r, SamplerKind::Sobol);
+    let i = summary(r, SamplerKind::Independent);
+    let seeds = r.measures.len() / SamplerKind::ALL.len();
+    let name = format!(
+        "{} ({}×{}, {} metric pixels, {seeds} seeds)",
+        r.row.id, r.row.size.0, r.row.size.1, r.metric_pixels
+    );
+    let line = |label: &str, v: [f64; 5]| {
+        format!(
+            "| {name} | {label} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.3} |",
+            v[0],
+            v[1],
+            v[2],
+            v[3],
+            v[4] / 1e6
+        )
+    };
+    vec![
+        line("independent", i),
+        line("sobol", s),
+        format!(
+            "| | **sobol / independent** | **{:.3}** | {:.3} | {:.3} | {:.3} | {:.3} |",
+            s[0] / i[0],
+            s[1] / i[1],
+            s[2] / i[2],
+            s[3] / i[3],
+            s[4] / i[4]
+        ),
+        format!(
+            "| | reference error (relMSE(ref₁, ref₀)/2) | {:.2e} ({:.0}× below sobol) | | {:.2e} ({:.0}× below) | | |",
+            r.ref_error.0,
+            s[0] / r.ref_error.0,
+            r.ref_error.1,
+            s[2] / r.ref_error.1
+        ),
+    ]
+}
+
+/// Writes `samplers.csv` and `samplers-table.md` into `out`.
+pub fn write(results: &[RowResult], out: &std::path::Path, header: &str) -> Result<()> {
+    let mut csv = String::from("row,sampler,spp,seed,seconds,cpu_seconds,rel_mse,rel_mse_image\n");
+    for r in results {
+        for m in &r.measures {
+            csv += &format!(
+                "{},{},{SPP},{},{:.4},{:.4},{:.6e},{:.6e}\n",
+                m.row, m.sampler, m.seed, m.seconds, m.cpu_seconds, m.rel_mse, m.rel_mse_image
+            );
+        }
+    }
+    std::fs::write(out.join("samplers.csv"), csv)?;
+    let mut md = format!(
+        "{header}\n\n| row | sampler | median relMSE | mean relMSE | median relMSE (whole image) \
+         | mean relMSE (whole image) | M samples/s (CPU) |\n|---|---|---:|---:|---:|---:|---:|\n"
+    );
+    for r in results {
+        for line in table_rows(r) {
+            md += &line;
+            md.push('\n');
+        }
+    }
+    std::fs::write(out.join("samplers-table.md"), md)?;
+    println!(
+        "wrote samplers.csv and samplers-table.md into {}",
+        out.display()
+    );
+    Ok(())
+}
