@@ -253,6 +253,12 @@ fn owen_sobol_1d_reversed(reversed_index: u32, seeds: &UseSeeds) -> u32 {
 #[inline]
 fn owen_sobol_2d_reversed(reversed_index: u32, seeds: &UseSeeds) -> [u32; 2] {
     let shuffled = laine_karras_permutation(reversed_index, seeds.shuffle).reverse_bits();
+    shuffled_2d(shuffled, seeds)
+}
+
+/// [`owen_sobol_2d`] from the shuffled number `n'` itself.
+#[inline]
+fn shuffled_2d(shuffled: u32, seeds: &UseSeeds) -> [u32; 2] {
     let x = laine_karras_permutation(shuffled, seeds.x);
     let y = laine_karras_permutation(sobol_1_reversed(shuffled), seeds.y);
     // Both reversals at once: reversing the 64 bits y:x gives reverse(x):reverse(y).
@@ -285,6 +291,20 @@ pub struct SobolSampler {
     index: u32,
     /// `index.reverse_bits()`: the reversed point number of every single-draw use.
     reversed_index: u32,
+    /// What the last selection computed of the use it selects for, which the estimators draw
+    /// right after it: a cache only (every draw is still the same function of key and draw).
+    selected: Option<Selected>,
+}
+
+/// The seeds and shuffled point number of a selected use's draw, as a selection computed them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Selected {
+    dimension: u32,
+    reversed: u32,
+    epoch: u32,
+    seeds: UseSeeds,
+    /// `n' = owen(n, seeds.shuffle)`.
+    shuffled: u32,
 }
 
 impl SobolSampler {
@@ -296,6 +316,7 @@ impl SobolSampler {
             pixel_hash: pixel_hash(seed, pixel),
             index: sample_index,
             reversed_index: sample_index.reverse_bits(),
+            selected: None,
         }
     }
 
@@ -327,9 +348,19 @@ impl Sampler for SobolSampler {
         let (reversed, epoch) = self.point(draw);
         let own = UseSeeds::derive(self.pixel_hash, draw.dimension, epoch);
         let v = match dims::selected_use(draw.dimension) {
-            Some(selected) => {
-                let shuffle = UseSeeds::derive(self.pixel_hash, selected, epoch).shuffle;
-                owen_sobol_selection_reversed(reversed, shuffle, own.x)
+            Some(dimension) => {
+                // owen_sobol_selection_reversed, keeping n' and the seeds for the point's draw.
+                let seeds = UseSeeds::derive(self.pixel_hash, dimension, epoch);
+                let shuffled = laine_karras_permutation(reversed, seeds.shuffle).reverse_bits();
+                self.selected = Some(Selected {
+                    dimension,
+                    reversed,
+                    epoch,
+                    seeds,
+                    shuffled,
+                });
+                laine_karras_permutation(sobol_reversed(&SOBOL_2_REVERSED, shuffled), own.x)
+                    .reverse_bits()
             }
             None => owen_sobol_1d_reversed(reversed, &own),
         };
@@ -339,8 +370,15 @@ impl Sampler for SobolSampler {
     #[inline]
     fn sample_2d(&mut self, draw: Draw) -> Vec2 {
         let (reversed, epoch) = self.point(draw);
-        let seeds = UseSeeds::derive(self.pixel_hash, draw.dimension, epoch);
-        let [x, y] = owen_sobol_2d_reversed(reversed, &seeds);
+        let [x, y] = match self.selected {
+            Some(m) if (m.dimension, m.reversed, m.epoch) == (draw.dimension, reversed, epoch) => {
+                shuffled_2d(m.shuffled, &m.seeds)
+            }
+            _ => owen_sobol_2d_reversed(
+                reversed,
+                &UseSeeds::derive(self.pixel_hash, draw.dimension, epoch),
+            ),
+        };
         Vec2::new(fixed_to_f32(x), fixed_to_f32(y))
     }
 }
@@ -531,6 +569,53 @@ mod tests {
         }
         assert_eq!(dims::selected_use(dims::CAMERA), None);
         assert_eq!(dims::selected_use(dims::CAMERA + 1), None);
+    }
+
+    /// The point a selection selects for is the same whether the selection was drawn first
+    /// (the cached seeds and shuffled number) or not, and a cache of another draw is not used.
+    #[test]
+    fn selected_point_after_its_selection_is_the_same_point() {
+        for (seed, pixel, s) in [
+            (0u64, 0u64, 0u32),
+            (3, 17, 5),
+            (9, 123_456, 77),
+            (1, 2, u32::MAX),
+        ] {
+            for (sel, count) in [
+                (dims::LIGHT_SELECT, 1u32),
+                (dims::BSDF_LOBE, 3),
+                (dims::LIGHT_SELECT + dims::PER_VERTEX, 300),
+            ] {
+                for j in [0, count / 2, count - 1] {
+                    let point = Draw::new(sel + 1, j, count);
+                    let fresh = SobolSampler::new(seed, pixel, s).sample_2d(point);
+                    let mut after = SobolSampler::new(seed, pixel, s);
+                    let z = after.sample_1d(Draw::new(sel, j, count));
+                    assert_eq!(
+                        after.sample_2d(point),
+                        fresh,
+                        "seed {seed} pixel {pixel} s {s} j {j}"
+                    );
+                    assert_eq!(after.sample_1d(Draw::new(sel, j, count)), z);
+                    // Another draw of the same use, and another use, after the selection.
+                    let mut other = SobolSampler::new(seed, pixel, s);
+                    other.sample_1d(Draw::new(sel, j, count));
+                    let k = (j + 1) % count;
+                    let next = Draw::new(sel + 1, k, count);
+                    if k != j {
+                        assert_eq!(
+                            other.sample_2d(next),
+                            SobolSampler::new(seed, pixel, s).sample_2d(next)
+                        );
+                    }
+                    let cam = Draw::once(dims::CAMERA);
+                    assert_eq!(
+                        other.sample_2d(cam),
+                        SobolSampler::new(seed, pixel, s).sample_2d(cam)
+                    );
+                }
+            }
+        }
     }
 
     #[test]
