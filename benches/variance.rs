@@ -5,13 +5,14 @@
 //!                                           #   ~6 min once the references are cached)
 //! cargo bench --bench variance -- --quick   # a small one (~40 s, ~15 s cached)
 //! cargo bench --bench variance -- --fresh   # re-render the cached references too
-//! cargo bench --bench variance -- --samplers [--quick]   # only the sampler axis
+//! cargo bench --bench variance -- --samplers [--quick]   # the sampler axis instead
 //! ```
 //!
-//! Every run starts with the sampler axis (`variance/samplers.rs`: Sobol against independent
-//! at 64 spp, 8 seeds, veach-mis and Cornell 1 + 1 and veach-mis 300 + 300, against Sobol
-//! references of other seeds; `samplers.csv`, `samplers-table.md`); the strategy tables below
-//! use the independent sampler.
+//! `--samplers` runs the sampler axis instead of the strategy tables (`variance/samplers.rs`:
+//! Sobol against independent at 64 spp, 8 seeds, veach-mis and Cornell 1 + 1 and veach-mis
+//! 300 + 300, against Sobol references of other seeds; `samplers.csv`, `samplers-table.md`;
+//! ~18 min with `--quick` on 2 loaded cores, most of it the six references, which are cached).
+//! The strategy tables below use the independent sampler.
 //!
 //! The harness is our own (`harness = false`); criterion-style flags that cargo passes
 //! (`--bench`) and anything else unknown are ignored with a note. Rayon uses every core.
@@ -330,7 +331,7 @@ fn parse_options() -> Option<Options> {
                      --quick        small workload (< 1 min on 2 cores)\n\
                      --fresh        re-render the cached references\n\
                      --no-png-text  draw the PNG charts without text (no font needed)\n\
-                     --samplers     only the sampler axis (sobol vs independent at 64 spp)"
+                     --samplers     the sampler axis instead (sobol vs independent at 64 spp)"
                 );
                 return None;
             }
@@ -820,17 +821,16 @@ fn main() -> Result<()> {
         rendered: Cell::new(0),
         seconds: Cell::new(0.0),
     };
-    let sampler_rows = samplers::run(options.quick, &cache)?;
-    let header = format!(
-        "Sampler axis ({} run, {} threads, load average {load_before} -> {}, {:.0} s so far)",
-        budget.name,
-        rayon::current_num_threads(),
-        load_average(),
-        start.elapsed().as_secs_f64()
-    );
-    samplers::write(&sampler_rows, &out, &header)?;
     if options.samplers_only {
-        return Ok(());
+        let sampler_rows = samplers::run(options.quick, &cache)?;
+        let header = format!(
+            "Sampler axis ({} run, {} threads, load average {load_before} -> {}, {:.0} s)",
+            budget.name,
+            rayon::current_num_threads(),
+            load_average(),
+            start.elapsed().as_secs_f64()
+        );
+        return samplers::write(&sampler_rows, &out, &header);
     }
     let mut results = Vec::new();
     for spec in SCENES {

@@ -3,8 +3,8 @@
 //! with the lecture's 300 + 300 on a small image).
 //!
 //! ```text
-//! cargo bench --bench variance -- --samplers            # only this section (full sizes)
-//! cargo bench --bench variance -- --samplers --quick    # only this section, small
+//! cargo bench --bench variance -- --samplers            # this section (full sizes)
+//! cargo bench --bench variance -- --samplers --quick    # this section, small
 //! ```
 //!
 //! ## What is measured
