@@ -6,7 +6,14 @@
 //! cargo bench --bench variance -- --quick   # a small one (~40 s, ~15 s cached)
 //! cargo bench --bench variance -- --fresh   # re-render the cached references too
 //! cargo bench --bench variance -- --quick --path-only   # only the path-traced rows
+//! cargo bench --bench variance -- --samplers [--quick]   # the sampler axis instead
 //! ```
+//!
+//! `--samplers` runs the sampler axis instead of the strategy tables (`variance/samplers.rs`:
+//! Sobol against independent at 64 spp, 8 seeds, veach-mis and Cornell 1 + 1 and veach-mis
+//! 300 + 300, against Sobol references of other seeds; `samplers.csv`, `samplers-table.md`;
+//! ~18 min with `--quick` on 2 loaded cores, most of it the six references, which are cached).
+//! The strategy tables below use the independent sampler.
 //!
 //! The harness is our own (`harness = false`); criterion-style flags that cargo passes
 //! (`--bench`) and anything else unknown are ignored with a note. Rayon uses every core.
@@ -126,6 +133,8 @@ mod plot;
 mod regions;
 #[path = "variance/report.rs"]
 mod report;
+#[path = "variance/samplers.rs"]
+mod samplers;
 
 use glam::Vec3;
 use std::cell::Cell;
@@ -311,6 +320,8 @@ struct Options {
     png_text: bool,
     /// Only the path-traced rows (`variance/path.rs`).
     path_only: bool,
+    /// Only the sampler axis (`samplers.rs`).
+    samplers_only: bool,
 }
 
 fn parse_options() -> Option<Options> {
@@ -319,6 +330,7 @@ fn parse_options() -> Option<Options> {
         fresh: false,
         png_text: true,
         path_only: false,
+        samplers_only: false,
     };
     for arg in std::env::args().skip(1) {
         match arg.as_str() {
@@ -326,6 +338,7 @@ fn parse_options() -> Option<Options> {
             "--fresh" => o.fresh = true,
             "--no-png-text" => o.png_text = false,
             "--path-only" => o.path_only = true,
+            "--samplers" => o.samplers_only = true,
             "--bench" => {}
             "-h" | "--help" => {
                 println!(
@@ -333,7 +346,8 @@ fn parse_options() -> Option<Options> {
                      --quick        small workload (< 1 min on 2 cores)\n\
                      --fresh        re-render the cached references\n\
                      --no-png-text  draw the PNG charts without text (no font needed)\n\
-                     --path-only    only the path-traced Cornell box rows"
+                     --path-only    only the path-traced Cornell box rows\n\
+                     --samplers     the sampler axis instead (sobol vs independent at 64 spp)"
                 );
                 return None;
             }
@@ -461,7 +475,7 @@ pub struct Cost {
     pub cpu: f64,
 }
 
-/// Renders and times one image.
+/// Renders and times one image with the independent sampler (the strategy tables).
 pub fn timed_render(
     scene: &Loaded,
     strategy: Strategy,
@@ -469,8 +483,20 @@ pub fn timed_render(
     spp: u32,
     seed: u64,
 ) -> (Film, Cost) {
+    timed_render_with(scene, strategy, size, spp, seed, SamplerKind::Independent)
+}
+
+/// Renders and times one image with `sampler`.
+pub fn timed_render_with(
+    scene: &Loaded,
+    strategy: Strategy,
+    size: (u32, u32),
+    spp: u32,
+    seed: u64,
+    sampler: SamplerKind,
+) -> (Film, Cost) {
     let settings = RenderSettings {
-        sampler: SamplerKind::Independent,
+        sampler,
         width: size.0,
         height: size.1,
         spp,
@@ -830,6 +856,17 @@ fn main() -> Result<()> {
         rendered: Cell::new(0),
         seconds: Cell::new(0.0),
     };
+    if options.samplers_only {
+        let sampler_rows = samplers::run(options.quick, &cache)?;
+        let header = format!(
+            "Sampler axis ({} run, {} threads, load average {load_before} -> {}, {:.0} s)",
+            budget.name,
+            rayon::current_num_threads(),
+            load_average(),
+            start.elapsed().as_secs_f64()
+        );
+        return samplers::write(&sampler_rows, &out, &header);
+    }
     let mut results = Vec::new();
     for spec in SCENES {
         results.push(run_scene(spec, &budget, &cache)?);
