@@ -14,7 +14,7 @@ use veach_sampling::SamplerKind;
 use veach_sampling::stats::{z_threshold, z_two_sided};
 
 const RHO: f32 = 0.5;
-const COMPARISONS: usize = 9 + 2 * 9 + 8 + 8 + 2;
+const COMPARISONS: usize = 10 + 2 * 10 + 9 + 9 + 2;
 /// Relative rounding budget of an f32 running mean over ≤ 1e5 samples.
 const F32_ROUNDING: f64 = 1e-5;
 
@@ -53,6 +53,16 @@ fn strategies(with_bsdf_only: bool) -> Vec<(String, Strategy)> {
             },
         ));
     }
+    // Unequal counts above one: every one of the n_L and n_B samples must enter, each divided
+    // by its own count.
+    s.push((
+        "mis balance 2+3".into(),
+        Strategy::Multi {
+            weight: WeightKind::Balance,
+            light_samples: 2,
+            bsdf_samples: 3,
+        },
+    ));
     s.push((
         "one-sample balance".into(),
         Strategy::OneSample {
