@@ -196,12 +196,14 @@ pub enum Strategy {
 
 const TILE: u32 = 16;
 
-struct Tile {
+struct Tile<T> {
     x0: u32,
     y0: u32,
     w: u32,
     h: u32,
     film: Film,
+    /// One value per pixel that persists across passes (optimal MIS's moments; `()` otherwise).
+    state: Vec<T>,
 }
 
 /// Everything one pixel sample computed: the camera ray, what it hit, the emitted radiance seen
@@ -353,6 +355,27 @@ pub fn render_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
     cancel: Option<&AtomicBool>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Film {
+    render_tiles(
+        settings,
+        cancel,
+        progress,
+        |settings, _: &mut (), x, y, s| {
+            pixel_sample::<P, _, _>(scene, camera, estimator, settings, x, y, s).film_sample()
+        },
+    )
+}
+
+/// The tile loop of every renderer: rayon over 16 × 16 tiles, passes of `pass_spp` samples, each
+/// pixel's samples taken in increasing order (so per-pixel `state`, kept across passes, sees
+/// them in the same order whatever the pass size or thread count), the time limit and
+/// cancellation checked between passes. `sample(settings, state, x, y, s)` computes sample `s`
+/// of pixel (x, y).
+fn render_tiles<T: Default + Clone + Send>(
+    settings: &RenderSettings,
+    cancel: Option<&AtomicBool>,
+    progress: &(dyn Fn(Progress) + Sync),
+    sample: impl Fn(&RenderSettings, &mut T, u32, u32, u32) -> FilmSample + Sync,
+) -> Film {
     let start = Instant::now();
     let (w, h) = (settings.width.max(1), settings.height.max(1));
     let settings = RenderSettings {
@@ -360,7 +383,7 @@ pub fn render_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
         height: h,
         ..*settings
     };
-    let mut tiles: Vec<Tile> = Vec::new();
+    let mut tiles: Vec<Tile<T>> = Vec::new();
     for y0 in (0..h).step_by(TILE as usize) {
         for x0 in (0..w).step_by(TILE as usize) {
             let (tw, th) = (TILE.min(w - x0), TILE.min(h - y0));
@@ -370,6 +393,7 @@ pub fn render_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
                 w: tw,
                 h: th,
                 film: Film::new(tw, th, 0, settings.layers),
+                state: vec![T::default(); (tw * th) as usize],
             });
         }
     }
@@ -385,16 +409,14 @@ pub fn render_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
                 for i in 0..tile.w {
                     let index = (j * tile.w + i) as usize;
                     for s in next..s1 {
-                        let r = pixel_sample::<P, _, _>(
-                            scene,
-                            camera,
-                            estimator,
+                        let r = sample(
                             &settings,
+                            &mut tile.state[index],
                             tile.x0 + i,
                             tile.y0 + j,
                             s,
                         );
-                        tile.film.accumulate(index, &r.film_sample());
+                        tile.film.accumulate(index, &r);
                     }
                 }
             }
@@ -673,89 +695,32 @@ pub fn render_optimal<S: DirectScene>(
     cancel: Option<&AtomicBool>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Film {
-    let start = Instant::now();
-    let (w, h) = (settings.width.max(1), settings.height.max(1));
     let settings = RenderSettings {
-        width: w,
-        height: h,
         sampler: SamplerKind::Independent,
         ..*settings
     };
-    struct OptimalTile {
-        tile: Tile,
-        moments: Vec<MisMoments>,
-    }
-    let mut tiles: Vec<OptimalTile> = Vec::new();
-    for y0 in (0..h).step_by(TILE as usize) {
-        for x0 in (0..w).step_by(TILE as usize) {
-            let (tw, th) = (TILE.min(w - x0), TILE.min(h - y0));
-            tiles.push(OptimalTile {
-                tile: Tile {
-                    x0,
-                    y0,
-                    w: tw,
-                    h: th,
-                    film: Film::new(tw, th, 0, settings.layers),
+    let first = settings.part.samples(settings.spp).start;
+    render_tiles(
+        &settings,
+        cancel,
+        progress,
+        |settings, moments: &mut MisMoments, x, y, s| {
+            let e = match alpha {
+                Some(map) => DirectLighting {
+                    weight: map
+                        .weights
+                        .get(y as usize * map.width as usize + x as usize)
+                        .copied()
+                        .unwrap_or_default(),
+                    ..*estimator
                 },
-                moments: vec![MisMoments::default(); (tw * th) as usize],
-            });
-        }
-    }
-    let range = settings.part.samples(settings.spp);
-    let total = range.len() as u64 * w as u64 * h as u64;
-    let done = AtomicU64::new(0);
-    let pass = settings.pass_spp.max(1);
-    let mut next = range.start;
-    while next < range.end {
-        let s1 = next.saturating_add(pass).min(range.end);
-        tiles.par_iter_mut().for_each(|ot| {
-            let tile = &mut ot.tile;
-            for j in 0..tile.h {
-                for i in 0..tile.w {
-                    let index = (j * tile.w + i) as usize;
-                    let (px, py) = (tile.x0 + i, tile.y0 + j);
-                    for s in next..s1 {
-                        let e = match alpha {
-                            Some(map) => {
-                                let k = (py as usize) * map.width as usize + px as usize;
-                                DirectLighting {
-                                    weight: map.weights.get(k).copied().unwrap_or_default(),
-                                    ..*estimator
-                                }
-                            }
-                            None => {
-                                optimal_estimator(estimator, &ot.moments[index], s - range.start)
-                            }
-                        };
-                        let r = pixel_sample::<IndependentSampler, _, _>(
-                            scene, camera, &e, &settings, px, py, s,
-                        );
-                        add_replay_moments(&mut ot.moments[index], &r, estimator);
-                        tile.film.accumulate(index, &r.film_sample());
-                    }
-                }
-            }
-            let n = (s1 - next) as u64 * (tile.w * tile.h) as u64;
-            let samples_done = done.fetch_add(n, Ordering::Relaxed) + n;
-            progress(Progress {
-                samples_done,
-                samples_total: total,
-                elapsed: start.elapsed(),
-            });
-        });
-        next = s1;
-        let out_of_time = settings.time_limit.is_some_and(|t| start.elapsed() >= t);
-        let cancelled = cancel.is_some_and(|c| c.load(Ordering::Relaxed));
-        if out_of_time || cancelled {
-            break;
-        }
-    }
-    let mut film = Film::new(w, h, range.start, settings.layers);
-    for ot in &tiles {
-        film.blit(&ot.tile.film, ot.tile.x0, ot.tile.y0);
-    }
-    film.spp = next - range.start;
-    film
+                None => optimal_estimator(estimator, moments, s - first),
+            };
+            let r = pixel_sample::<IndependentSampler, _, _>(scene, camera, &e, settings, x, y, s);
+            add_replay_moments(moments, &r, estimator);
+            r.film_sample()
+        },
+    )
 }
 
 /// Estimates each pixel's α from `settings.spp` samples of `estimator` (its moments only; the

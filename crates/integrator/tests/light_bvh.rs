@@ -12,7 +12,7 @@ use veach_bsdf::{Lambert, Ward};
 use veach_integrator::*;
 use veach_lights::{LightSampler, PointLight, TriangleSampling};
 use veach_sampling::SamplerKind;
-use veach_sampling::stats::{z_threshold, z_two_sided};
+use veach_sampling::stats::z_threshold;
 
 const W: u32 = 24;
 const H: u32 = 16;
@@ -96,37 +96,6 @@ fn film<E: DirectEstimator>(scene: &TestScene, e: &E, spp: u32, seed: u64) -> Fi
     render(scene, &camera(), e, &settings, None, &|_| {})
 }
 
-fn blocks(f: &Film) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
-    for by in 0..H / BLOCK {
-        for bx in 0..W / BLOCK {
-            let (mut m, mut v) = (0.0, 0.0);
-            for y in by * BLOCK..(by + 1) * BLOCK {
-                for x in bx * BLOCK..(bx + 1) * BLOCK {
-                    let p = f.pixel(x, y);
-                    m += lum(p.mean);
-                    v += lum(p.variance_of_mean());
-                }
-            }
-            let n = (BLOCK * BLOCK) as f64;
-            out.push((m / n, v.sqrt() / n));
-        }
-    }
-    out
-}
-
-fn worst_z(test: &Film, reference: &Film) -> (f64, usize) {
-    let (t, r) = (blocks(test), blocks(reference));
-    let mut worst = (0.0, 0);
-    for (i, ((mt, st), (mr, sr))) in t.iter().zip(&r).enumerate() {
-        let z = z_two_sided(mt - mr, (st * st + sr * sr).sqrt(), 1e-6);
-        if z > worst.0 {
-            worst = (z, i);
-        }
-    }
-    worst
-}
-
 fn multi(light_samples: u32, bsdf_samples: u32) -> DirectLighting<Balance> {
     DirectLighting {
         weight: Balance,
@@ -157,14 +126,14 @@ fn bvh_selection_converges_to_power_selection() {
     let reference = film(&power, &multi(2, 2), 1024, 1);
     let light_only = film(&bvh, &multi(1, 0), 256, 10);
     let results = [
-        ("bvh light only", worst_z(&light_only, &reference)),
+        ("bvh light only", worst_block_z(&light_only, &reference)),
         (
             "bvh balance",
-            worst_z(&film(&bvh, &multi(1, 1), 256, 11), &reference),
+            worst_block_z(&film(&bvh, &multi(1, 1), 256, 11), &reference),
         ),
         (
             "bvh balance 2+2",
-            worst_z(&film(&bvh, &multi(2, 2), 256, 12), &reference),
+            worst_block_z(&film(&bvh, &multi(2, 2), 256, 12), &reference),
         ),
     ];
     assert_eq!(results.len(), STRATEGIES);
@@ -252,4 +221,9 @@ fn bsdf_technique_pmf_is_the_light_techniques() {
     }
     println!("checked {checked}, skipped {skipped} (pmf < 2^-14)");
     assert!(checked > 300, "only {checked} BSDF samples hit a light");
+}
+
+/// [`common::worst_z`] with this file's blocks.
+fn worst_block_z(test: &Film, reference: &Film) -> (f64, usize) {
+    common::worst_z(test, reference, BLOCK)
 }

@@ -282,46 +282,40 @@ impl DirectEstimator for DropsZeroSamples {
     }
 }
 
+/// The single pixel rendered by a hand-written estimator (the twins), independent samples.
+fn twin_render<E: DirectEstimator>(
+    scene: &TestScene,
+    cam: &PinholeCamera,
+    e: &E,
+    seed: u64,
+) -> veach_integrator::Film {
+    render_with::<IndependentSampler, _, _>(scene, cam, e, &settings(seed, SPP), None, &|_| {})
+}
+
 #[test]
 fn the_unbiasedness_test_rejects_wrong_domains_and_dropped_samples() {
     let z = z_threshold(0.01, COMPARISONS);
     let (scene, exact) = occluded_quad_scene();
     let cam = camera(Vec3::new(3.0, 1.0, 2.0));
     let alpha = fixed_alpha(exact).weights[0];
-    let twin = render_with::<IndependentSampler, _, _>(
-        &scene,
-        &cam,
-        &DirectionDomain(alpha),
-        &settings(31, SPP),
-        None,
-        &|_| {},
-    );
+    let twin = twin_render(&scene, &cam, &DirectionDomain(alpha), 31);
     let dev = deviation("direction-domain densities (twin)", stats(&twin), exact);
     assert!(
         dev > z,
         "the test cannot see direction-domain densities ({dev:.2} s.e.)"
     );
-    let twin = render_with::<IndependentSampler, _, _>(
-        &scene,
-        &cam,
-        &DropsZeroSamples(alpha),
-        &settings(32, SPP),
-        None,
-        &|_| {},
-    );
+    let twin = twin_render(&scene, &cam, &DropsZeroSamples(alpha), 32);
     let dev = deviation("zero samples dropped (twin)", stats(&twin), exact);
     assert!(
         dev > z,
         "the test cannot see dropped samples ({dev:.2} s.e.)"
     );
     // The twins' α = 0 members are balance, and unbiased: the failures above are the α terms'.
-    let twin = render_with::<IndependentSampler, _, _>(
+    let twin = twin_render(
         &scene,
         &cam,
         &DropsZeroSamples(OptimalWeight::default()),
-        &settings(33, SPP),
-        None,
-        &|_| {},
+        33,
     );
     let dev = deviation("zero samples dropped, α = 0", stats(&twin), exact);
     assert!(

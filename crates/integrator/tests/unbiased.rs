@@ -5,13 +5,13 @@
 
 mod common;
 
-use common::{TestScene, lum};
+use common::TestScene;
 use glam::Vec3;
 use veach_bsdf::{Lambert, Ward};
 use veach_integrator::*;
 use veach_lights::PointLight;
 use veach_sampling::SamplerKind;
-use veach_sampling::stats::{z_threshold, z_two_sided};
+use veach_sampling::stats::z_threshold;
 
 const W: u32 = 24;
 const H: u32 = 16;
@@ -76,40 +76,6 @@ fn film<E: DirectEstimator>(scene: &TestScene, e: &E, spp: u32, seed: u64) -> Fi
     render(scene, &camera(), e, &settings, None, &|_| {})
 }
 
-/// Block means and their standard errors (luminance).
-fn blocks(f: &Film) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
-    for by in 0..H / BLOCK {
-        for bx in 0..W / BLOCK {
-            let (mut m, mut v) = (0.0, 0.0);
-            for y in by * BLOCK..(by + 1) * BLOCK {
-                for x in bx * BLOCK..(bx + 1) * BLOCK {
-                    let p = f.pixel(x, y);
-                    m += lum(p.mean);
-                    v += lum(p.variance_of_mean());
-                }
-            }
-            let n = (BLOCK * BLOCK) as f64;
-            out.push((m / n, v.sqrt() / n));
-        }
-    }
-    out
-}
-
-/// The largest |z| over blocks, and the block.
-fn worst_z(test: &Film, reference: &Film) -> (f64, usize) {
-    let (t, r) = (blocks(test), blocks(reference));
-    let mut worst = (0.0, 0);
-    for (i, ((mt, st), (mr, sr))) in t.iter().zip(&r).enumerate() {
-        // A rounding allowance of 1e-6 (matters only for blocks without variance).
-        let z = z_two_sided(mt - mr, (st * st + sr * sr).sqrt(), 1e-6);
-        if z > worst.0 {
-            worst = (z, i);
-        }
-    }
-    worst
-}
-
 /// Balance weights scaled by 1.2: Σ wᵢ = 1.2, a biased estimator the test must catch.
 #[derive(Clone, Copy)]
 struct Inflated;
@@ -149,7 +115,7 @@ fn every_strategy_converges_to_the_reference() {
     let results = vec![
         (
             "light only",
-            worst_z(
+            worst_block_z(
                 &film(&with_point, &multi(Balance, 1, 0), 256, 10),
                 &reference,
             ),
@@ -157,7 +123,7 @@ fn every_strategy_converges_to_the_reference() {
         // BSDF sampling cannot see the point light: it is compared on the scene without it.
         (
             "bsdf only",
-            worst_z(
+            worst_block_z(
                 &film(&without_point, &multi(Balance, 0, 1), 2048, 11),
                 &reference_no_point,
             ),
@@ -165,46 +131,46 @@ fn every_strategy_converges_to_the_reference() {
         // The arithmetic mean keeps half of BSDF sampling's heavy tail: it needs as many samples.
         (
             "mean",
-            worst_z(
+            worst_block_z(
                 &film(&with_point, &multi(ArithmeticMean, 1, 1), 2048, 12),
                 &reference,
             ),
         ),
         (
             "balance",
-            worst_z(
+            worst_block_z(
                 &film(&with_point, &multi(Balance, 1, 1), 256, 13),
                 &reference,
             ),
         ),
         (
             "power",
-            worst_z(
+            worst_block_z(
                 &film(&with_point, &multi(Power::default(), 1, 1), 256, 14),
                 &reference,
             ),
         ),
         (
             "max",
-            worst_z(
+            worst_block_z(
                 &film(&with_point, &multi(Maximum, 1, 1), 256, 15),
                 &reference,
             ),
         ),
         (
             "cutoff",
-            worst_z(
+            worst_block_z(
                 &film(&with_point, &multi(Cutoff::default(), 1, 1), 256, 16),
                 &reference,
             ),
         ),
         (
             "one-sample balance",
-            worst_z(&film(&with_point, &one_balance, 512, 17), &reference),
+            worst_block_z(&film(&with_point, &one_balance, 512, 17), &reference),
         ),
         (
             "one-sample power",
-            worst_z(&film(&with_point, &one_power, 512, 18), &reference),
+            worst_block_z(&film(&with_point, &one_power, 512, 18), &reference),
         ),
     ];
     assert_eq!(results.len(), STRATEGIES);
@@ -244,7 +210,7 @@ fn weights_that_sum_to_more_than_one_are_caught() {
         256,
         20,
     );
-    let (worst, _) = worst_z(&wrong, &reference);
+    let (worst, _) = worst_block_z(&wrong, &reference);
     assert!(worst > z, "a biased estimator passed ({worst:.2} < {z:.2})");
 }
 
@@ -315,4 +281,9 @@ fn replaying_a_sample_reproduces_the_render_bitwise() {
             film.pixel(x, y).mean.to_array().map(f32::to_bits)
         );
     }
+}
+
+/// [`common::worst_z`] with this file's blocks.
+fn worst_block_z(test: &Film, reference: &Film) -> (f64, usize) {
+    common::worst_z(test, reference, BLOCK)
 }

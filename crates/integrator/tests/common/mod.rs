@@ -4,8 +4,9 @@
 
 use glam::{Vec2, Vec3};
 use veach_bsdf::{Bsdf, Lambert};
-use veach_integrator::{DirectScene, SurfaceHit, SurfaceMaterial};
+use veach_integrator::{DirectScene, Film, SurfaceHit, SurfaceMaterial};
 use veach_lights::{Light, LightSampler, SphereLight, TriangleLight, TriangleSampling};
+use veach_sampling::stats::z_two_sided;
 
 /// A shape of the test scene.
 #[derive(Clone, Debug)]
@@ -253,4 +254,39 @@ impl DirectScene for TestScene {
 /// ([`veach_sampling::luminance`], the one definition, widened).
 pub fn lum(c: Vec3) -> f64 {
     veach_sampling::luminance(c) as f64
+}
+
+/// Means of `block × block` pixel blocks of a film (luminance) and their standard errors.
+pub fn blocks(f: &Film, block: u32) -> Vec<(f64, f64)> {
+    let (w, h) = (f.width, f.height);
+    let mut out = Vec::new();
+    for by in 0..h / block {
+        for bx in 0..w / block {
+            let (mut m, mut v) = (0.0, 0.0);
+            for y in by * block..(by + 1) * block {
+                for x in bx * block..(bx + 1) * block {
+                    let p = f.pixel(x, y);
+                    m += lum(p.mean);
+                    v += lum(p.variance_of_mean());
+                }
+            }
+            let n = (block * block) as f64;
+            out.push((m / n, v.sqrt() / n));
+        }
+    }
+    out
+}
+
+/// The largest |z| between two films' block means ([`blocks`]), and its block.
+pub fn worst_z(test: &Film, reference: &Film, block: u32) -> (f64, usize) {
+    let (t, r) = (blocks(test, block), blocks(reference, block));
+    let mut worst = (0.0, 0);
+    for (i, ((mt, st), (mr, sr))) in t.iter().zip(&r).enumerate() {
+        // A rounding allowance of 1e-6 (matters only for blocks without variance).
+        let z = z_two_sided(mt - mr, (st * st + sr * sr).sqrt(), 1e-6);
+        if z > worst.0 {
+            worst = (z, i);
+        }
+    }
+    worst
 }
