@@ -24,15 +24,11 @@
 //! (`strategy,spp,seed,seconds,cpu_seconds,rel_mse,mean_rel,nonfinite`) and
 //! `variance-path.md` (copied into `docs/` by a full run).
 
-use super::{Loaded, Result, load_file, median, process_cpu_seconds, regions, rel_mse_masked};
+use super::{Loaded, Result, load_file, median, regions, rel_mse_masked};
 use std::fmt::Write as _;
 use std::path::Path;
-use std::time::Instant;
 use veach::image_io::read_exr;
-use veach::integrator::{
-    FilmLayers, RenderSettings, RussianRoulette, Strategy, WeightKind, render_strategy,
-};
-use veach::sampling::SamplerKind;
+use veach::integrator::{RussianRoulette, Strategy, WeightKind};
 use veach::scene::TriangleSampling;
 
 /// The scene, relative to the package root.
@@ -136,34 +132,8 @@ fn render(
     spp: u32,
     seed: u64,
 ) -> (Vec<glam::Vec3>, f64, f64, u64) {
-    let settings = RenderSettings {
-        sampler: SamplerKind::Independent,
-        width: size.0,
-        height: size.1,
-        spp,
-        time_limit: None,
-        seed,
-        pass_spp: spp,
-        layers: FilmLayers::IMAGE,
-        ..Default::default()
-    };
-    let cpu = process_cpu_seconds();
-    let start = Instant::now();
-    let film = render_strategy(
-        &scene.traced,
-        &scene.camera,
-        strategy,
-        &settings,
-        None,
-        &|_| {},
-    );
-    let seconds = start.elapsed().as_secs_f64();
-    (
-        film.mean(),
-        seconds,
-        process_cpu_seconds() - cpu,
-        film.nonfinite(),
-    )
+    let (film, cost) = super::timed_render(scene, strategy, size, spp, seed);
+    (film.mean(), cost.wall, cost.cpu, film.nonfinite())
 }
 
 /// Runs the path-traced rows at the Cornell box size `size` with seeds `1..=seeds` and the
