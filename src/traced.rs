@@ -10,10 +10,10 @@
 
 use glam::{Vec2, Vec3};
 use std::time::{Duration, Instant};
-use veach_accel::{Bvh, Ray, intersect_sphere};
+use veach_accel::{Bvh, Ray, Spheres};
 use veach_integrator::{DirectScene, SurfaceHit, SurfaceMaterial};
 use veach_lights::{Light, LightSampler, LightSelection};
-use veach_scene::{AlphaMode, Scene, Sphere};
+use veach_scene::{AlphaMode, Scene};
 
 /// A loaded scene, its triangles in an obvhs CWBVH, its analytic spheres tested one by one
 /// (scenes have a handful), and its light selection ([`LightSelection`]: power-proportional
@@ -27,6 +27,8 @@ pub struct TracedScene {
     environment: Option<u32>,
     /// Some material is [`AlphaMode::Mask`]: rays use the filtered BVH queries.
     masked: bool,
+    /// The analytic spheres (`scene.spheres`, same order), four per SIMD test.
+    spheres: Spheres,
     /// Wall time of the BVH build.
     pub build_time: Duration,
 }
@@ -72,7 +74,15 @@ impl TracedScene {
             .materials
             .iter()
             .any(|m| matches!(m.alpha_mode, AlphaMode::Mask { .. }));
+        let spheres = Spheres::new(
+            &scene
+                .spheres
+                .iter()
+                .map(|s| (s.center, s.radius))
+                .collect::<Vec<_>>(),
+        );
         Ok(TracedScene {
+            spheres,
             scene,
             bvh,
             sampler,
@@ -117,11 +127,6 @@ impl TracedScene {
     }
 }
 
-#[inline]
-fn hit_sphere(s: &Sphere, o: Vec3, d: Vec3) -> Option<f32> {
-    intersect_sphere(s.center, s.radius, o, d)
-}
-
 impl DirectScene for TracedScene {
     fn intersect(&self, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
         let mut best = self.triangle_hit(&Ray::infinite(origin, dir)).map(|h| {
@@ -136,29 +141,24 @@ impl DirectScene for TracedScene {
                 uv: b,
             }
         });
-        for (i, s) in self.scene.spheres.iter().enumerate() {
-            if let Some(t) = hit_sphere(s, origin, dir) {
-                if best.is_none_or(|b| t < b.t) {
-                    let n = (origin + t * dir - s.center).normalize_or_zero();
-                    best = Some(SurfaceHit {
-                        t,
-                        p: s.center + n * s.radius,
-                        ng: n,
-                        light: s.light,
-                        primitive: self.triangle_count() + i as u32,
-                        uv: Vec2::ZERO,
-                    });
-                }
-            }
+        let t_best = best.map_or(f32::INFINITY, |b| b.t);
+        if let Some((i, t)) = self.spheres.closest(origin, dir, t_best) {
+            let s = &self.scene.spheres[i as usize];
+            let n = (origin + t * dir - s.center).normalize_or_zero();
+            best = Some(SurfaceHit {
+                t,
+                p: s.center + n * s.radius,
+                ng: n,
+                light: s.light,
+                primitive: self.triangle_count() + i,
+                uv: Vec2::ZERO,
+            });
         }
         best
     }
 
     fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
-        self.scene
-            .spheres
-            .iter()
-            .any(|s| hit_sphere(s, origin, dir).is_some_and(|t| t < t_max))
+        self.spheres.occluded(origin, dir, t_max)
             || if self.masked {
                 self.bvh
                     .occluded_filtered(origin, dir, t_max, &|p, b1, b2| self.solid(p, b1, b2))

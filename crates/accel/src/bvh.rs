@@ -37,6 +37,12 @@
 //! coordinates below ~1e8 no product overflows (beyond, an overflow gives NaN, which the
 //! min/max order turns into "no constraint", never into a cull).
 //!
+//! **Small meshes** (at most [`PACKED_MAX_TRIANGLES`] valid triangles) are not traversed: the
+//! unfiltered queries test every triangle, four per SIMD test ([`PackedTriangles`]), which is
+//! cheaper than a tree walk at that size and returns the same hits bit for bit (the lowest slot
+//! wins exact ties, where the tree's first-found order may pick the other triangle of a shared
+//! edge at the same `t`).
+//!
 //! **Filtered queries.** [`Bvh::intersect_filtered`] and [`Bvh::occluded_filtered`] run the same
 //! traversal but count a triangle hit only if a [`HitFilter`] accepts it (alpha-tested
 //! cut-outs): a rejected hit does not shorten the ray, so the traversal goes on to the hits
@@ -62,6 +68,7 @@ use obvhs::{
     traverse,
 };
 
+use crate::packed::{PACKED_MAX_TRIANGLES, PackedTriangles};
 use crate::{Hit, Ray, TriangleHit, WatertightRay};
 
 /// Coordinates beyond this magnitude make a triangle invalid (dropped at build).
@@ -94,6 +101,9 @@ pub struct Bvh {
     bounds: (Vec3, Vec3),
     /// Number of node levels (0 when empty).
     depth: usize,
+    /// The same triangles packed for the tree-less test, when there are few of them
+    /// ([`PACKED_MAX_TRIANGLES`]); the unfiltered queries then use it instead of the tree.
+    packed: Option<PackedTriangles>,
 }
 
 /// Traversal state in the shape obvhs's `traverse!` macro expects, generic over the stack.
@@ -274,6 +284,7 @@ impl Bvh {
                 len: triangles.len(),
                 bounds: (Vec3::ZERO, Vec3::ZERO),
                 depth: 0,
+                packed: None,
             };
         }
         let aabbs: Vec<Aabb> = valid
@@ -308,6 +319,7 @@ impl Bvh {
         cwbvh.primitive_indices = Vec::new();
         let bounds = (cwbvh.total_aabb.min.into(), cwbvh.total_aabb.max.into());
         let depth = max_depth(&cwbvh);
+        let packed = (tris.len() <= PACKED_MAX_TRIANGLES).then(|| PackedTriangles::new(&tris));
         Bvh {
             cwbvh,
             tris,
@@ -315,6 +327,7 @@ impl Bvh {
             len: triangles.len(),
             bounds,
             depth,
+            packed,
         }
     }
 
@@ -354,8 +367,10 @@ impl Bvh {
             return None;
         }
         let w = WatertightRay::new(ray.origin, ray.dir)?;
-        let nr = NodeRay::new(ray.origin, ray.dir);
-        let (slot, h) = if self.depth < STACK_SIZE {
+        let (slot, h) = if let Some(packed) = &self.packed {
+            packed.closest(&w, ray.t_max)
+        } else if self.depth < STACK_SIZE {
+            let nr = NodeRay::new(ray.origin, ray.dir);
             let stack = StackStack::<UVec2, STACK_SIZE>::default();
             match w.kz {
                 0 => self.closest::<0, _>(stack, &w, &nr, ray.t_max),
@@ -363,6 +378,7 @@ impl Bvh {
                 _ => self.closest::<2, _>(stack, &w, &nr, ray.t_max),
             }
         } else {
+            let nr = NodeRay::new(ray.origin, ray.dir);
             let stack = HeapStack::<UVec2>::new_with_capacity(self.depth + 1);
             self.closest::<3, _>(stack, &w, &nr, ray.t_max)
         }?;
@@ -386,6 +402,9 @@ impl Bvh {
         let Some(w) = WatertightRay::new(origin, dir) else {
             return false;
         };
+        if let Some(packed) = &self.packed {
+            return packed.occluded(&w, t_max);
+        }
         let nr = NodeRay::new(origin, dir);
         if self.depth < STACK_SIZE {
             let stack = StackStack::<UVec2, STACK_SIZE>::default();

@@ -22,6 +22,7 @@
 
 pub mod bvh;
 pub mod offset;
+pub mod packed;
 pub mod sphere;
 pub mod triangle;
 
@@ -31,7 +32,7 @@ pub use bvh::Bvh;
 /// Build parameters of obvhs, for [`Bvh::build_with_params`].
 pub use obvhs::BvhBuildParams;
 pub use offset::{SHADOW_EPSILON, offset_ray_origin, spawn_ray_to};
-pub use sphere::intersect_sphere;
+pub use sphere::{Spheres, intersect_sphere};
 pub use triangle::{TriangleHit, WatertightRay, intersect_triangle, triangle_normal};
 
 /// A ray `x(t) = origin + t dir` for `t` in the open interval `(0, t_max)`.

@@ -42,7 +42,7 @@ pub struct TriangleHit {
 
 /// `gamma(n) = n u / (1 - n u)` with the unit roundoff `u = 2^-24` (Higham; pbrt-v4 eq. 6.30).
 #[inline(always)]
-const fn gamma(n: f32) -> f32 {
+pub(crate) const fn gamma(n: f32) -> f32 {
     let u = f32::EPSILON * 0.5;
     n * u / (1.0 - n * u)
 }
@@ -73,9 +73,9 @@ pub struct WatertightRay {
     /// Axis of largest `|d|`; selects the monomorphised permutation.
     pub(crate) kz: usize,
     /// `(S_x, S_y, 0)`.
-    shear_xy: Vec3A,
+    pub(crate) shear_xy: Vec3A,
     /// `(1, 1, S_z)`.
-    scale: Vec3A,
+    pub(crate) scale: Vec3A,
 }
 
 /// Permutes `(x, y, z)` to `(v[kx], v[ky], v[kz])` with `kx = kz + 1`, `ky = kz + 2` (mod 3).

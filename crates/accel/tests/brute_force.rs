@@ -225,3 +225,130 @@ fn short_segment_past_a_large_triangle() {
     }
     assert!(bvh.occluded(o, d, bf.t.next_up_()));
 }
+
+/// Meshes of at most `veach_accel::packed::PACKED_MAX_TRIANGLES` triangles take the packed
+/// four-lane test instead of the tree: the same exact agreement with the brute-force loop, for
+/// every group fill (1 … 4 lanes of the last group), shared edges (exact ties) and
+/// axis-aligned rays.
+#[test]
+fn small_meshes_match_brute_force() {
+    use veach_accel::packed::PACKED_MAX_TRIANGLES;
+    let mut rng = SplitMix64(17);
+    for n in [1, 2, 3, 4, 5, 7, 12, 31, 32, PACKED_MAX_TRIANGLES] {
+        // Few triangles must be large for a tenth of the rays to hit them.
+        let tris = if n < 8 {
+            big_triangles(&mut rng, n)
+        } else {
+            soup(&mut rng, n, 1.5)
+        };
+        compare(
+            &format!("soup{n}"),
+            &tris,
+            Vec3::splat(-0.5),
+            Vec3::splat(0.5),
+            20_000,
+            100 + n as u64,
+        );
+    }
+    // A closed box of 12 triangles seen from inside and outside: every hit is on a shared
+    // edge's neighbourhood of a closed surface; rays through edges and corners tie exactly.
+    let boxed = unit_box();
+    compare(
+        "box",
+        &boxed,
+        Vec3::splat(-0.9),
+        Vec3::splat(0.9),
+        20_000,
+        5,
+    );
+    compare(
+        "box outside",
+        &boxed,
+        Vec3::splat(-3.0),
+        Vec3::splat(3.0),
+        20_000,
+        6,
+    );
+    // Just above the threshold the tree is used again.
+    let tris = soup(&mut rng, PACKED_MAX_TRIANGLES + 1, 1.5);
+    compare(
+        "soup above",
+        &tris,
+        Vec3::splat(-1.5),
+        Vec3::splat(1.5),
+        20_000,
+        7,
+    );
+}
+
+/// `n` equilateral triangles of circumradius 5 in random planes through points near the
+/// origin, at random rotations: each covers a large part of the view from `[-0.5, 0.5]³`.
+fn big_triangles(rng: &mut SplitMix64, n: usize) -> Vec<[Vec3; 3]> {
+    (0..n)
+        .map(|_| {
+            let c = rng.in_box(Vec3::splat(-0.3), Vec3::splat(0.3));
+            let (u, v) = rng.dir().any_orthonormal_pair();
+            let phi = rng.range(0.0, std::f32::consts::TAU);
+            [0.0f32, 1.0, 2.0].map(|k| {
+                let a = phi + k * std::f32::consts::TAU / 3.0;
+                c + 5.0 * (a.cos() * u + a.sin() * v)
+            })
+        })
+        .collect()
+}
+
+/// The 12 triangles of the cube `[-1, 1]³`, wound outward.
+fn unit_box() -> Vec<[Vec3; 3]> {
+    let mut tris = Vec::new();
+    for axis in 0..3 {
+        for side in [-1.0f32, 1.0] {
+            let n = Vec3::AXES[axis] * side;
+            let u = Vec3::AXES[(axis + 1) % 3];
+            let v = Vec3::AXES[(axis + 2) % 3];
+            let c = [n - u - v, n + u - v, n + u + v, n - u + v];
+            tris.push([c[0], c[1], c[2]]);
+            tris.push([c[0], c[2], c[3]]);
+        }
+    }
+    tris
+}
+
+/// Rays exactly through the vertices, edges and diagonals of an integer quad grid (32
+/// triangles: the packed test) make edge functions exactly 0, the lanes that the packed test
+/// hands to the scalar test and its `f64` recomputation: hits and misses, `t` bit for bit, as the
+/// brute-force loop.
+#[test]
+fn small_mesh_rays_through_edges_and_vertices() {
+    let tris = quad_grid(4);
+    assert!(tris.len() <= veach_accel::packed::PACKED_MAX_TRIANGLES);
+    let bvh = Bvh::build(&tris);
+    let (mut hits, mut ties) = (0, 0);
+    for i in 0..=8 {
+        for j in 0..=8 {
+            let target = Vec3::new(i as f32 * 0.5, j as f32 * 0.5, 0.0);
+            for d in [
+                Vec3::NEG_Z,
+                Vec3::new(0.0, 0.25, -1.0),
+                Vec3::new(-0.25, 0.0, -1.0),
+            ] {
+                let o = target - d * 2.0;
+                let ray = Ray::infinite(o, d);
+                let (bf, got) = (brute_closest(&tris, &ray), bvh.intersect(&ray));
+                assert_eq!(
+                    bf.map(|h| h.t.to_bits()),
+                    got.map(|h| h.t.to_bits()),
+                    "through {target:?} along {d:?}"
+                );
+                assert_eq!(bvh.occluded(o, d, f32::INFINITY), bf.is_some());
+                if let (Some(b), Some(g)) = (bf, got) {
+                    hits += 1;
+                    ties += (b.prim != g.prim) as u32;
+                }
+            }
+        }
+    }
+    // Every ray aims at the grid; rays through the outer boundary may miss by the rule
+    // that a point on an edge belongs to the triangles on one side only.
+    assert!(hits > 150, "{hits} hits");
+    println!("{hits} hits, {ties} ties resolved to another triangle");
+}
