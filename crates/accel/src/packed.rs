@@ -8,9 +8,10 @@
 //! whole group at once in [`glam::Vec4`] lanes (SSE2 on x86-64, NEON on aarch64, scalar
 //! elsewhere: all baseline, no run-time dispatch).
 //!
-//! **Bitwise the scalar test.** Every lane evaluates exactly the operations of
-//! `WatertightRay::intersect_kz`, in the same order (IEEE-754 `+ − × ÷` are exact functions of
-//! their operands in any lane width; no fused multiply-add), so a lane's `t` and barycentrics
+//! **Bitwise the scalar test.** Every lane evaluates the operations of
+//! `WatertightRay::intersect_kz` in the same order, less two that cannot change a result (see
+//! `test_group`); IEEE-754 `+ − × ÷` are exact functions of their operands in any lane width
+//! and nothing is fused, so a lane's `t` and barycentrics
 //! are the scalar test's bits. The one branch of the scalar test that is not vectorised — an
 //! edge function that is exactly `0`, recomputed in `f64` — sends that lane to the scalar test.
 //! The closest hit is the smallest `t`, ties going to the lowest slot, which is what a
@@ -54,6 +55,34 @@ struct Lanes {
     scalar: u32,
 }
 
+/// A [`WatertightRay`] spread over four lanes: its permuted origin, shear and scale.
+struct PackedRay {
+    axes: [usize; 3],
+    ox: Vec4,
+    oy: Vec4,
+    oz: Vec4,
+    shx: Vec4,
+    shy: Vec4,
+    sz: Vec4,
+}
+
+impl PackedRay {
+    #[inline(always)]
+    fn new(w: &WatertightRay) -> Self {
+        let axes = AXES[w.kz];
+        let o = [w.origin.x, w.origin.y, w.origin.z];
+        PackedRay {
+            axes,
+            ox: Vec4::splat(o[axes[0]]),
+            oy: Vec4::splat(o[axes[1]]),
+            oz: Vec4::splat(o[axes[2]]),
+            shx: Vec4::splat(w.shear_xy.x),
+            shy: Vec4::splat(w.shear_xy.y),
+            sz: Vec4::splat(w.scale.z),
+        }
+    }
+}
+
 /// Axis permutation of the watertight test for `kz`: `(x, y, z)` in ray space are the
 /// world axes `AXES[kz]` (the scalar test's `yzx`, `zxy`, identity).
 const AXES: [[usize; 3]; 3] = [[1, 2, 0], [2, 0, 1], [0, 1, 2]];
@@ -94,24 +123,17 @@ impl PackedTriangles {
         self.tris.is_empty()
     }
 
-    /// The watertight test of `w` against the four triangles of `g`, lane by lane.
+    /// The watertight test of `r` against the four triangles of `g`, lane by lane.
     #[inline(always)]
-    fn test_group(w: &WatertightRay, g: &Group, t_max: f32) -> Lanes {
-        let [ax, ay, az] = AXES[w.kz];
-        let o = [w.origin.x, w.origin.y, w.origin.z];
-        let (ox, oy, oz) = (Vec4::splat(o[ax]), Vec4::splat(o[ay]), Vec4::splat(o[az]));
-        let shx = Vec4::splat(w.shear_xy.x);
-        let shy = Vec4::splat(w.shear_xy.y);
-        let sz = Vec4::splat(w.scale.z);
-        // `p * scale + shear_xy * p.z` of the scalar test, per vertex (scale.x = scale.y = 1,
-        // shear_xy.z = 0 are kept as operations so that every bit, even a zero's sign, agrees).
+    fn test_group(r: &PackedRay, g: &Group, t_max: f32) -> Lanes {
+        let [ax, ay, az] = r.axes;
+        // `p * scale + shear_xy * p.z` of the scalar test, per vertex. Its `x · 1` and `+ 0 · z`
+        // are left out: `x · 1 = x` exactly, and `+ 0 · z` can only change the sign of a zero
+        // `z · s_z`, which enters `t` only through products summed into `t_scaled`, so that a
+        // sign change there flips only a zero `t` (rejected either way).
         let transform = |v: &[Vec4; 3]| {
-            let (px, py, pz) = (v[ax] - ox, v[ay] - oy, v[az] - oz);
-            (
-                px * Vec4::ONE + shx * pz,
-                py * Vec4::ONE + shy * pz,
-                pz * sz + Vec4::ZERO * pz,
-            )
+            let (px, py, pz) = (v[ax] - r.ox, v[ay] - r.oy, v[az] - r.oz);
+            (px + r.shx * pz, py + r.shy * pz, pz * r.sz)
         };
         let (p0x, p0y, p0z) = transform(&g.v[0]);
         let (p1x, p1y, p1z) = transform(&g.v[1]);
@@ -180,8 +202,9 @@ impl PackedTriangles {
         let mut best: Option<(u32, TriangleHit)> = None;
         let mut t_best = t_max;
         let last = self.tris.len();
+        let r = PackedRay::new(w);
         for (gi, g) in self.groups.iter().enumerate() {
-            let lanes = Self::test_group(w, g, t_best);
+            let lanes = Self::test_group(&r, g, t_best);
             let mut todo = lanes.hit | lanes.scalar;
             while todo != 0 {
                 let lane = todo.trailing_zeros() as usize;
@@ -217,8 +240,9 @@ impl PackedTriangles {
     #[inline]
     pub fn occluded(&self, w: &WatertightRay, t_max: f32) -> bool {
         let last = self.tris.len();
+        let r = PackedRay::new(w);
         for (gi, g) in self.groups.iter().enumerate() {
-            let lanes = Self::test_group(w, g, t_max);
+            let lanes = Self::test_group(&r, g, t_max);
             if lanes.hit != 0 {
                 return true;
             }
