@@ -352,3 +352,70 @@ fn small_mesh_rays_through_edges_and_vertices() {
     assert!(hits > 150, "{hits} hits");
     println!("{hits} hits, {ties} ties resolved to another triangle");
 }
+
+/// The four- and eight-lane packed tests (the latter where the CPU has AVX) return the
+/// brute-force loop's closest hit — slot, `t` and barycentrics bit for bit, the lower slot on
+/// ties — and its occlusion, for every group fill and for rays through edges and vertices.
+#[test]
+fn packed_widths_agree_with_the_scalar_loop() {
+    use glam::Vec3A;
+    use veach_accel::packed::PackedTriangles;
+    let mut rng = SplitMix64(23);
+    let mut meshes: Vec<Vec<[Vec3; 3]>> = (1..=17).map(|n| big_triangles(&mut rng, n)).collect();
+    meshes.push(quad_grid(4));
+    meshes.push(unit_box());
+    let mut checked = 0;
+    for tris in &meshes {
+        let a: Vec<[Vec3A; 3]> = tris.iter().map(|t| t.map(Vec3A::from)).collect();
+        let narrow = PackedTriangles::with_width(&a, false);
+        let wide = PackedTriangles::with_width(&a, true);
+        assert_eq!(narrow.width(), 4);
+        for k in 0..3000 {
+            let (o, d) = if k % 3 == 0 {
+                // Through a vertex or an edge midpoint of some triangle.
+                let t = tris[rng.below(tris.len())];
+                let target = if k % 2 == 0 {
+                    t[0]
+                } else {
+                    (t[0] + t[1]) * 0.5
+                };
+                let d = ray_dir(&mut rng);
+                (target - d * 3.0, d)
+            } else {
+                (
+                    rng.in_box(Vec3::splat(-0.5), Vec3::splat(0.5)),
+                    ray_dir(&mut rng),
+                )
+            };
+            let w = WatertightRay::new(o, d).unwrap();
+            let want = brute_closest(tris, &Ray::infinite(o, d))
+                .map(|h| (h.prim, h.t.to_bits(), h.b1.to_bits(), h.b2.to_bits()));
+            for p in [&narrow, &wide] {
+                let got = p
+                    .closest(&w, f32::INFINITY)
+                    .map(|(s, h)| (s, h.t.to_bits(), h.b1.to_bits(), h.b2.to_bits()));
+                assert_eq!(
+                    got,
+                    want,
+                    "{} lanes, {} tris, ray {k}",
+                    p.width(),
+                    tris.len()
+                );
+                for t_max in [0.5, 2.0, f32::INFINITY] {
+                    assert_eq!(
+                        p.occluded(&w, t_max),
+                        brute_occluded(tris, o, d, t_max),
+                        "{} lanes, ray {k}",
+                        p.width()
+                    );
+                }
+            }
+            checked += want.is_some() as u32;
+        }
+    }
+    assert!(checked > 20_000, "{checked} hits");
+    println!(
+        "{checked} hits checked; wide test {} lanes",
+        PackedTriangles::new(&[]).width()
+    );
+}
