@@ -25,8 +25,10 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 use crate::triangle::{TriangleHit, WatertightRay, gamma};
 
 /// Meshes with at most this many (valid) triangles are tested by [`PackedTriangles`] instead of
-/// the BVH (measured: see `PackedTriangles`).
-pub const PACKED_MAX_TRIANGLES: usize = 64;
+/// the BVH: about where the two cost the same. Callgrind instructions of whole renders (64 × 48
+/// or 80 × 60, 16 spp, AVX lanes), packed against the CWBVH: 12 triangles (the lecture's
+/// scene) −19 %, 36 (the Cornell box) −12 %, 40 (five boxes on a floor) +3 %, 52 +14 %, 64 +19 %.
+pub const PACKED_MAX_TRIANGLES: usize = 40;
 
 /// A SIMD vector of `f32` lanes with the operations the watertight test needs: IEEE-754
 /// element-wise arithmetic (never fused), comparisons into a [`Mask`], `abs` and `max`.
