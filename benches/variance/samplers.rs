@@ -27,7 +27,11 @@
 //! Reported: median and mean relMSE over the seeds for each sampler, the ratio Sobol /
 //! independent of the medians and of the means, samples/s from the median CPU time (all threads,
 //! `clock_gettime(CLOCK_PROCESS_CPUTIME_ID)`) and its ratio. Renders interleave the samplers
-//! within each seed. Outputs `samplers.csv` and `samplers-table.md` next to the other outputs.
+//! within each seed. Every seed and sampler also renders at [`CHART_SPP`] (not in the table), so
+//! that `samplers-convergence.{png,svg}` can draw relMSE against CPU time for both samplers, one
+//! panel per row (median over the seeds at each spp, the metric's relMSE). Outputs
+//! `samplers.csv` (every render, with its spp), `samplers-table.md` and the chart next to the
+//! other outputs.
 
 use crate::{
     Cache, Fnv, Loaded, Result, load_average, load_file, median, regions, rel_mse_masked, root,
@@ -40,6 +44,8 @@ use veach::scene::TriangleSampling;
 
 /// Samples per pixel of every measured render (the 64).
 pub const SPP: u32 = 64;
+/// The smaller sample counts that only the error-versus-time chart uses (with [`SPP`]).
+pub const CHART_SPP: [u32; 2] = [4, 16];
 /// Seeds of the two references of a row (the test renders use 1 ..= seeds).
 pub const REF_SEEDS: [u64; 2] = [0x5EED_5AB0_0000_0000, 0x5EED_5AB0_0000_0001];
 
@@ -157,6 +163,8 @@ pub struct Measure {
     pub row: &'static str,
     /// Sampler.
     pub sampler: SamplerKind,
+    /// Samples per pixel ([`SPP`], or one of [`CHART_SPP`] for the chart).
+    pub spp: u32,
     /// Seed.
     pub seed: u64,
     /// Wall time.
@@ -214,13 +222,17 @@ pub fn run(quick: bool, cache: &Cache) -> Result<Vec<RowResult>> {
         let _ = timed_render_with(&scene, strategy(&row), row.size, 2, 0, SamplerKind::Sobol);
         let mut measures = Vec::new();
         for seed in 1..=seeds as u64 {
-            for sampler in SamplerKind::ALL {
+            for (spp, sampler) in std::iter::once(SPP)
+                .chain(CHART_SPP)
+                .flat_map(|spp| SamplerKind::ALL.map(|k| (spp, k)))
+            {
                 let (film, cost) =
-                    timed_render_with(&scene, strategy(&row), row.size, SPP, seed, sampler);
+                    timed_render_with(&scene, strategy(&row), row.size, spp, seed, sampler);
                 let img = image(&row, &film);
                 measures.push(Measure {
                     row: row.id,
                     sampler,
+                    spp,
                     seed,
                     seconds: cost.wall,
                     cpu_seconds: cost.cpu,
@@ -251,7 +263,11 @@ fn mean(v: &[f64]) -> f64 {
 /// Per-sampler summary of a row: (median relMSE, mean relMSE, median image relMSE, mean image
 /// relMSE, samples/s from the median CPU time).
 fn summary(r: &RowResult, sampler: SamplerKind) -> [f64; 5] {
-    let m: Vec<&Measure> = r.measures.iter().filter(|m| m.sampler == sampler).collect();
+    let m: Vec<&Measure> = r
+        .measures
+        .iter()
+        .filter(|m| m.sampler == sampler && m.spp == SPP)
+        .collect();
     let rel: Vec<f64> = m.iter().map(|m| m.rel_mse).collect();
     let img: Vec<f64> = m.iter().map(|m| m.rel_mse_image).collect();
     let cpu: Vec<f64> = m.iter().map(|m| m.cpu_seconds).collect();
@@ -269,7 +285,7 @@ fn summary(r: &RowResult, sampler: SamplerKind) -> [f64; 5] {
 fn table_rows(r: &RowResult) -> Vec<String> {
     let s = summary(r, SamplerKind::Sobol);
     let i = summary(r, SamplerKind::Independent);
-    let seeds = r.measures.len() / SamplerKind::ALL.len();
+    let seeds = r.measures.iter().filter(|m| m.spp == SPP).count() / SamplerKind::ALL.len();
     let name = format!(
         "{} ({}×{}, {} metric pixels, {seeds} seeds)",
         r.row.id, r.row.size.0, r.row.size.1, r.metric_pixels
@@ -311,8 +327,15 @@ pub fn write(results: &[RowResult], out: &std::path::Path, header: &str) -> Resu
     for r in results {
         for m in &r.measures {
             csv += &format!(
-                "{},{},{SPP},{},{:.4},{:.4},{:.6e},{:.6e}\n",
-                m.row, m.sampler, m.seed, m.seconds, m.cpu_seconds, m.rel_mse, m.rel_mse_image
+                "{},{},{},{},{:.4},{:.4},{:.6e},{:.6e}\n",
+                m.row,
+                m.sampler,
+                m.spp,
+                m.seed,
+                m.seconds,
+                m.cpu_seconds,
+                m.rel_mse,
+                m.rel_mse_image
             );
         }
     }
@@ -328,9 +351,49 @@ pub fn write(results: &[RowResult], out: &std::path::Path, header: &str) -> Resu
         }
     }
     std::fs::write(out.join("samplers-table.md"), md)?;
+    let panels: Vec<crate::plot::Panel> = results.iter().map(panel).collect();
+    crate::plot::convergence(&out.join("samplers-convergence"), &panels, true)
+        .map_err(|e| format!("samplers-convergence: {e}"))?;
     println!(
-        "wrote samplers.csv and samplers-table.md into {}",
+        "wrote samplers.csv, samplers-table.md and samplers-convergence.{{png,svg}} into {}",
         out.display()
     );
     Ok(())
+}
+
+/// The chart panel of one row: per sampler, (median CPU seconds, median relMSE) over the seeds at
+/// each spp of [`CHART_SPP`] and [`SPP`], by increasing spp; the slope −1 line through
+/// independent's last point.
+fn panel(r: &RowResult) -> crate::plot::Panel {
+    let mut spps: Vec<u32> = CHART_SPP.iter().copied().chain([SPP]).collect();
+    spps.sort_unstable();
+    let curves = SamplerKind::ALL
+        .iter()
+        .enumerate()
+        .map(|(color, &sampler)| crate::plot::Curve {
+            label: sampler.to_string(),
+            color,
+            points: spps
+                .iter()
+                .map(|&spp| {
+                    let m = || {
+                        r.measures
+                            .iter()
+                            .filter(move |m| m.sampler == sampler && m.spp == spp)
+                    };
+                    let cpu: Vec<f64> = m().map(|m| m.cpu_seconds).collect();
+                    let rel: Vec<f64> = m().map(|m| m.rel_mse).collect();
+                    (median(&cpu), median(&rel))
+                })
+                .collect(),
+        })
+        .collect();
+    crate::plot::Panel {
+        title: format!("{} ({}×{})", r.row.id, r.row.size.0, r.row.size.1),
+        curves,
+        anchor: SamplerKind::ALL
+            .iter()
+            .position(|&k| k == SamplerKind::Independent)
+            .unwrap_or(0),
+    }
 }
