@@ -190,12 +190,52 @@ impl LightBounds {
 
     /// The importance `I(x, n)` of the [module documentation](self) at `sp` (`sp.n` unit, or
     /// 0 for no horizon); 0 where no light in the bounds can light `sp`, finite and ≥ 0
-    /// everywhere (0 for a non-finite `sp`).
+    /// everywhere (0 for a non-finite `sp`). The same f32, bit for bit, as the sampler's nodes
+    /// compute from their precomputed form.
     pub fn importance(&self, sp: &ShadingPoint) -> f32 {
-        let pc = self.centroid();
-        let to_x = sp.p - pc;
+        NodeBounds::new(self).importance(sp)
+    }
+}
+
+/// The part of [`LightBounds`] that the importance reads, with what depends only on the bounds
+/// precomputed (centre, squared radius of the bounding sphere, sin θ_o): the tree's node
+/// format. [`NodeBounds::importance`] is the importance of the [module documentation](self).
+#[derive(Clone, Copy, Debug)]
+struct NodeBounds {
+    /// The box's centre.
+    center: Vec3,
+    /// r²: the squared half-diagonal of the box.
+    r2: f32,
+    /// The cone axis.
+    w: Vec3,
+    /// Φ.
+    power: f32,
+    cos_theta_o: f32,
+    sin_theta_o: f32,
+    cos_theta_e: f32,
+    two_sided: bool,
+}
+
+impl NodeBounds {
+    #[inline]
+    fn new(b: &LightBounds) -> NodeBounds {
+        NodeBounds {
+            center: b.centroid(),
+            r2: (0.5 * (b.max - b.min)).length_squared(),
+            w: b.w,
+            power: b.power,
+            cos_theta_o: b.cos_theta_o,
+            sin_theta_o: safe_sqrt(1.0 - b.cos_theta_o * b.cos_theta_o),
+            cos_theta_e: b.cos_theta_e,
+            two_sided: b.two_sided,
+        }
+    }
+
+    #[inline]
+    fn importance(&self, sp: &ShadingPoint) -> f32 {
+        let to_x = sp.p - self.center;
         let d2_center = to_x.length_squared();
-        let r2 = (0.5 * (self.max - self.min)).length_squared();
+        let r2 = self.r2;
         let d2 = d2_center.max(r2).max(f32::MIN_POSITIVE);
         if !(d2.is_finite()) {
             return 0.0;
@@ -212,7 +252,7 @@ impl LightBounds {
             let sin2_b = r2 / d2_center;
             let sin_b = sin2_b.sqrt();
             let cos_b = safe_sqrt(1.0 - sin2_b);
-            let sin_o = safe_sqrt(1.0 - self.cos_theta_o * self.cos_theta_o);
+            let sin_o = self.sin_theta_o;
             let cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
             let sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
             let cos_p = cos_sub_clamped(sin_x, cos_x, sin_b, cos_b);
@@ -290,7 +330,7 @@ fn split_cost(b: &LightBounds, diag: Vec3, axis: usize) -> f64 {
 
 #[derive(Clone, Copy, Debug)]
 struct Node {
-    bounds: LightBounds,
+    bounds: NodeBounds,
     /// Leaf: the light's index; interior: the index of the second child (the first is the
     /// next node).
     index: u32,
@@ -381,7 +421,7 @@ impl LightBvh {
         if items.len() == 1 {
             let (light, bounds) = items[0];
             self.nodes.push(Node {
-                bounds,
+                bounds: NodeBounds::new(&bounds),
                 index: light,
                 leaf: true,
             });
@@ -407,7 +447,7 @@ impl LightBvh {
                 mid
             });
         self.nodes.push(Node {
-            bounds,
+            bounds: NodeBounds::new(&bounds),
             index: 0,
             leaf: false,
         });
