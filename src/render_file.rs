@@ -139,8 +139,8 @@ pub struct RenderOptions {
     pub environment: Option<veach_scene::EnvironmentOptions>,
     /// Where the sample points come from.
     pub sampler: veach_sampling::SamplerKind,
-    /// How the light technique chooses a light (`uniform`, `power`, `bvh`); the default is the
-    /// light BVH ([`veach_lights::LightSelection::Bvh`]).
+    /// How the light technique chooses a light (`uniform`, `power`, `bvh`, `bvh-bsdf`); the
+    /// default is the BSDF-aware light BVH ([`veach_lights::LightSelection::BvhBsdf`]).
     pub light_sampler: veach_lights::LightSelection,
 }
 

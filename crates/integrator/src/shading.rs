@@ -3,7 +3,7 @@
 use crate::scene::SurfaceHit;
 use glam::Vec3;
 use veach_bsdf::Bsdf;
-use veach_lights::ShadingPoint;
+use veach_lights::{GlossyLobe, ShadingPoint};
 use veach_sampling::Frame;
 
 /// A surface point ready to be lit: position, normals oriented toward the viewer, BSDF.
@@ -68,6 +68,19 @@ impl ShadingContext {
             self.bsdf.eval(self.wo_local(), wi_local) * wi_local.z.max(0.0),
             wi_local,
         )
+    }
+
+    /// The BRDF's glossy lobe as the BSDF-aware light BVH bounds it ([`GlossyLobe::ward`]):
+    /// `Some` for a Ward BRDF with a specular part seen from above the shading surface, `None`
+    /// otherwise (Lambert, GGX: the plain importance).
+    #[inline]
+    pub fn light_lobe(&self) -> Option<GlossyLobe> {
+        match &self.bsdf {
+            Bsdf::Ward(w) => {
+                GlossyLobe::ward(self.wo, self.frame.n, w.rho_d(), w.rho_s(), w.alpha())
+            }
+            _ => None,
+        }
     }
 
     /// The receiver as the lights see it (position and geometric normal).

@@ -174,7 +174,10 @@ pub fn light_technique_sample<S: DirectScene, R: Sampler>(
 ) -> Option<LightTechniqueSample> {
     let u_select = sampler.sample_1d(Draw::new(dims::LIGHT_SELECT, j, n));
     let sp = sc.shading_point();
-    let (index, pmf) = scene.light_sampler().sample_at(&sp, u_select)?;
+    let (index, pmf) =
+        scene
+            .light_sampler()
+            .sample_at_lobe(&sp, sc.light_lobe().as_ref(), u_select)?;
     let u = sampler.sample_2d(Draw::new(dims::LIGHT_POINT, j, n));
     let light = &scene.lights()[index];
     let ls = light.sample_li(&sp, u)?;
@@ -229,6 +232,7 @@ fn emitter_along<S: DirectScene>(
 ) -> (Vec3, PdfSolidAngle, Option<SurfaceHit>) {
     let origin = offset_ray_origin(sc.p, sc.ng, wi);
     let sp = sc.shading_point();
+    let lobe = sc.light_lobe();
     let lights = scene.lights();
     let sampler = scene.light_sampler();
     let hit = scene.intersect(origin, wi);
@@ -243,7 +247,8 @@ fn emitter_along<S: DirectScene>(
                     (
                         le,
                         PdfSolidAngle(
-                            light.pdf_li(&sp, wi, hit.p).value() * sampler.pmf_at(&sp, l as usize),
+                            light.pdf_li(&sp, wi, hit.p).value()
+                                * sampler.pmf_at_lobe(&sp, lobe.as_ref(), l as usize),
                         ),
                     )
                 }
@@ -254,8 +259,8 @@ fn emitter_along<S: DirectScene>(
             Some(e) => {
                 let light = &lights[e as usize];
                 let le = light.le(sc.p + wi, Vec3::ZERO, -wi);
-                let pdf =
-                    light.pdf_li(&sp, wi, sc.p + wi).value() * sampler.pmf_at(&sp, e as usize);
+                let pdf = light.pdf_li(&sp, wi, sc.p + wi).value()
+                    * sampler.pmf_at_lobe(&sp, lobe.as_ref(), e as usize);
                 (le, PdfSolidAngle(pdf))
             }
             None => (Vec3::ZERO, PdfSolidAngle(0.0)),

@@ -17,7 +17,7 @@ use veach_sampling::stats::z_threshold;
 const W: u32 = 24;
 const H: u32 = 16;
 const BLOCK: u32 = 4;
-const STRATEGIES: usize = 3;
+const STRATEGIES: usize = 5;
 
 /// A diffuse floor, a glossy Ward plate and a diffuse plate, lit by a 6 × 6 grid of small
 /// down-facing quad lamps at two heights (72 emissive triangles), two up-facing quads (which
@@ -120,6 +120,8 @@ fn bvh_selection_converges_to_power_selection() {
     let power = scene();
     let mut bvh = scene();
     bvh.sampler = LightSampler::bvh(&bvh.lights).unwrap();
+    let mut bvh_bsdf = scene();
+    bvh_bsdf.sampler = LightSampler::bvh_bsdf(&bvh_bsdf.lights).unwrap();
     let blocks_n = ((W / BLOCK) * (H / BLOCK)) as usize;
     let z = z_threshold(0.01, STRATEGIES * blocks_n);
     // The reference: power selection, balance heuristic, 2 + 2 samples.
@@ -134,6 +136,14 @@ fn bvh_selection_converges_to_power_selection() {
         (
             "bvh balance 2+2",
             worst_block_z(&film(&bvh, &multi(2, 2), 256, 12), &reference),
+        ),
+        (
+            "bvh-bsdf light only",
+            worst_block_z(&film(&bvh_bsdf, &multi(1, 0), 256, 13), &reference),
+        ),
+        (
+            "bvh-bsdf balance",
+            worst_block_z(&film(&bvh_bsdf, &multi(1, 1), 256, 14), &reference),
         ),
     ];
     assert_eq!(results.len(), STRATEGIES);
@@ -160,8 +170,23 @@ fn bvh_selection_converges_to_power_selection() {
 /// breaks the balance heuristic's partition of unity, and this test.
 #[test]
 fn bsdf_technique_pmf_is_the_light_techniques() {
+    bsdf_technique_pmf_matches(false);
+}
+
+/// The same for `bvh-bsdf`: the BSDF technique must evaluate the pmf with the lobe that the
+/// light technique sampled with (`ShadingContext::light_lobe`).
+#[test]
+fn bsdf_technique_pmf_is_the_light_techniques_bvh_bsdf() {
+    bsdf_technique_pmf_matches(true);
+}
+
+fn bsdf_technique_pmf_matches(bsdf_aware: bool) {
     let mut s = scene();
-    s.sampler = LightSampler::bvh(&s.lights).unwrap();
+    s.sampler = if bsdf_aware {
+        LightSampler::bvh_bsdf(&s.lights).unwrap()
+    } else {
+        LightSampler::bvh(&s.lights).unwrap()
+    };
     let eye = Vec3::new(0.0, -5.0, 2.5);
     let mut rng = veach_sampling::Pcg32::new(7, 7);
     let (mut checked, mut skipped) = (0, 0);
@@ -199,7 +224,7 @@ fn bsdf_technique_pmf_is_the_light_techniques() {
         let n = 1 << 16;
         let found = (0..n).map(|k| (k as f32 + 0.5) / n as f32).find_map(|u| {
             s.sampler
-                .sample_at(&sp, u)
+                .sample_at_lobe(&sp, sc.light_lobe().as_ref(), u)
                 .filter(|&(i, _)| i == l as usize)
         });
         match found {

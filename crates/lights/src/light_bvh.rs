@@ -193,7 +193,76 @@ impl LightBounds {
     /// everywhere (0 for a non-finite `sp`). The same f32, bit for bit, as the sampler's nodes
     /// compute from their precomputed form.
     pub fn importance(&self, sp: &ShadingPoint) -> f32 {
-        NodeBounds::new(self).importance(sp)
+        NodeBounds::new(self).importance(sp, None)
+    }
+}
+
+/// A bound on how much a glossy BRDF reflects light arriving from a cone of directions, for the
+/// BSDF-aware importance of [`LightBvh::sample_lobe`] (selection `bvh-bsdf`): the importance of
+/// bounds B becomes `I(x, n) · F(B)` with
+///
+/// `F(B) = ρ̄d/π + ρ̄s / (4π αx αy cos θo) · exp(−tan²(θ_r/2) / α²)`,
+///
+/// ρ̄ the luminances of the Ward BRDF's albedos, α = max(αx, αy), cos θo = ωo · n_s, and θ_r =
+/// max(0, ∠(r, c) − θ_b) the least angle between the mirror direction r = 2 (ωo·n_s) n_s − ωo
+/// and the directions from x into B's bounding sphere (c toward its centre, θ_b its half-angle,
+/// as in the importance; θ_r = 0 for x inside it). Why it bounds f·cos θi over B: reflecting ωo
+/// about the half vector ĥ instead of n_s is a rotation by at most 2∠(ĥ, n_s) = 2θh, so every
+/// ωi from B has `tan²θh ≥ tan²(θ_r/2)`, and Ward's exponent is `≥ tan²θh / α²`; the prefactor
+/// is the specular lobe's at the mirror direction, `ρs cos θi / (4π αx αy cos²θo)` (exact at
+/// the peak; the `1/((ωo·ĥ)² cos⁴θh)` of the bounded-albedo normalisation grows a little away
+/// from it, so F bounds the lobe's shape, not strictly its tails at grazing angles); the
+/// diffuse term is `ρd cos θi / π ≤ ρd/π`. F is floored at 10⁻⁶ of the peak, so no light that
+/// the BRDF's tail could reach gets probability 0 through it (only the importance's own cone
+/// and horizon tests give 0). The pmf stays computable from (x, n, the lobe): the BSDF
+/// technique evaluates it with the same lobe. A BSDF-aware bound in the traversal is Conty
+/// Estevez & Kulla's idea (2018, §5); this bound is veach's. (F is a bound of the maximum over
+/// B; capping its glossy term by the lobe's albedo over B's solid angle, ρ̄s/Ω_B, a bound of
+/// the average, measured worse on `veach-mis-tess`: image median 1.005× power against 0.589×.)
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GlossyLobe {
+    /// The mirror direction r of ωo about the shading normal (unit, world space).
+    pub axis: Vec3,
+    /// `max(ρ̄d/π, 10⁻⁶ · peak)`.
+    pub diffuse: f32,
+    /// `ρ̄s / (4π αx αy cos θo)`.
+    pub peak: f32,
+    /// `1/α²`, α = max(αx, αy).
+    pub inv_alpha2: f32,
+}
+
+impl GlossyLobe {
+    /// The lobe of a Ward BRDF (albedos `rho_d`, `rho_s`, roughnesses `alpha`) seen from `wo`
+    /// (unit, world space) at a point with shading normal `ns` (unit, on `wo`'s side); `None`
+    /// if `wo` is not above the shading surface, the BRDF has no specular part, or a parameter
+    /// is not finite.
+    pub fn ward(wo: Vec3, ns: Vec3, rho_d: Vec3, rho_s: Vec3, alpha: glam::Vec2) -> Option<Self> {
+        let cos_o = wo.dot(ns);
+        let ls = veach_sampling::luminance(rho_s);
+        let ld = veach_sampling::luminance(rho_d).max(0.0);
+        if !(cos_o > 0.0 && ls > 0.0 && alpha.min_element() > 0.0) {
+            return None;
+        }
+        let peak = ls / (4.0 * PI * alpha.x * alpha.y * cos_o);
+        let a = alpha.max_element();
+        let lobe = GlossyLobe {
+            axis: (2.0 * cos_o * ns - wo).normalize_or_zero(),
+            diffuse: (ld / PI).max(1e-6 * peak),
+            peak,
+            inv_alpha2: 1.0 / (a * a),
+        };
+        (lobe.axis != Vec3::ZERO && peak.is_finite() && lobe.inv_alpha2.is_finite()).then_some(lobe)
+    }
+
+    /// F for the directions within θ_b (`sin_b`, `cos_b`) of the unit direction `dir`.
+    #[inline]
+    fn factor(&self, dir: Vec3, sin_b: f32, cos_b: f32) -> f32 {
+        let cos_a = self.axis.dot(dir).clamp(-1.0, 1.0);
+        let sin_a = safe_sqrt(1.0 - cos_a * cos_a);
+        let c = cos_sub_clamped(sin_a, cos_a, sin_b, cos_b);
+        // tan²(θ/2) = (1 − cos θ) / (1 + cos θ).
+        let t2 = (1.0 - c) / (1.0 + c).max(f32::MIN_POSITIVE);
+        self.diffuse + self.peak * (-t2 * self.inv_alpha2).exp()
     }
 }
 
@@ -231,8 +300,9 @@ impl NodeBounds {
         }
     }
 
+    /// The importance at `sp`, times the lobe's factor F where `lobe` is given.
     #[inline]
-    fn importance(&self, sp: &ShadingPoint) -> f32 {
+    fn importance(&self, sp: &ShadingPoint, lobe: Option<&GlossyLobe>) -> f32 {
         let to_x = sp.p - self.center;
         let d2_center = to_x.length_squared();
         let r2 = self.r2;
@@ -269,6 +339,11 @@ impl NodeBounds {
                 }
                 importance *= cos_pi;
             }
+            if let Some(lobe) = lobe {
+                importance *= lobe.factor(-wi, sin_b, cos_b);
+            }
+        } else if let Some(lobe) = lobe {
+            importance *= lobe.diffuse + lobe.peak;
         }
         if importance > 0.0 {
             importance.min(f32::MAX)
@@ -529,10 +604,11 @@ impl LightBvh {
         &self,
         node: usize,
         sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
     ) -> Option<([f32; 2], [usize; 2])> {
         let children = [node + 1, self.nodes[node].index as usize];
-        let i0 = self.nodes[children[0]].bounds.importance(sp) as f64;
-        let i1 = self.nodes[children[1]].bounds.importance(sp) as f64;
+        let i0 = self.nodes[children[0]].bounds.importance(sp, lobe) as f64;
+        let i1 = self.nodes[children[1]].bounds.importance(sp, lobe) as f64;
         let sum = i0 + i1;
         if !(sum > 0.0) {
             return None;
@@ -544,6 +620,17 @@ impl LightBvh {
     /// `(index, P(index | sp))`. `None` for a NaN `u`, or where no light can light `sp` (every
     /// importance on the way is 0: all emitters face away or lie below the horizon).
     pub fn sample(&self, sp: &ShadingPoint, u: f32) -> Option<(usize, f32)> {
+        self.sample_lobe(sp, None, u)
+    }
+
+    /// [`LightBvh::sample`] with every importance multiplied by the factor F of `lobe`
+    /// ([`GlossyLobe`]; `None`: the plain importance, bit for bit what `sample` does).
+    pub fn sample_lobe(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        u: f32,
+    ) -> Option<(usize, f32)> {
         if u.is_nan() {
             return None;
         }
@@ -562,12 +649,12 @@ impl LightBvh {
         let mut node = 0;
         loop {
             if self.nodes[node].leaf {
-                if node == 0 && self.nodes[0].bounds.importance(sp) <= 0.0 {
+                if node == 0 && self.nodes[0].bounds.importance(sp, lobe) <= 0.0 {
                     return None;
                 }
                 return Some((self.nodes[node].index as usize, pmf));
             }
-            let (p, children) = self.child_probabilities(node, sp)?;
+            let (p, children) = self.child_probabilities(node, sp, lobe)?;
             let p0 = p[0] as f64;
             if u < p0 {
                 pmf *= p[0];
@@ -586,12 +673,18 @@ impl LightBvh {
     /// product of the [module documentation](self)), bit for bit the pmf `sample` returns with
     /// it; 0 for a light that is never chosen there, and out of range.
     pub fn pmf(&self, sp: &ShadingPoint, index: usize) -> f32 {
+        self.pmf_lobe(sp, None, index)
+    }
+
+    /// The probability that [`LightBvh::sample_lobe`] returns `index` at `sp` with `lobe`, bit
+    /// for bit the pmf it returns with it.
+    pub fn pmf_lobe(&self, sp: &ShadingPoint, lobe: Option<&GlossyLobe>, index: usize) -> f32 {
         match self.place.get(index) {
             None | Some(Place::None) => 0.0,
             Some(Place::Infinite) => self.p_infinite / self.infinite.len() as f32,
             Some(&Place::Tree { path, depth }) => {
                 if depth == 0 {
-                    return if self.nodes[0].bounds.importance(sp) > 0.0 {
+                    return if self.nodes[0].bounds.importance(sp, lobe) > 0.0 {
                         self.p_tree
                     } else {
                         0.0
@@ -600,7 +693,7 @@ impl LightBvh {
                 let mut pmf = self.p_tree;
                 let mut node = 0;
                 for level in 0..depth {
-                    let Some((p, children)) = self.child_probabilities(node, sp) else {
+                    let Some((p, children)) = self.child_probabilities(node, sp, lobe) else {
                         return 0.0;
                     };
                     let k = ((path >> level) & 1) as usize;

@@ -1,6 +1,6 @@
 //! Choosing one light among many.
 
-use crate::light_bvh::LightBvh;
+use crate::light_bvh::{GlossyLobe, LightBvh};
 use crate::{Light, ShadingPoint};
 use std::fmt;
 use std::str::FromStr;
@@ -13,10 +13,13 @@ use veach_sampling::AliasTable;
 /// | `uniform` | `1/n`                                                  | no              |
 /// | `power`   | `Φ_l / Σ Φ` ([`Light::power`])                         | no              |
 /// | `bvh`     | the light BVH's importance product ([`crate::light_bvh`]) | yes          |
+/// | `bvh-bsdf` | the same, each importance times a bound of the BRDF's glossy lobe ([`GlossyLobe`]) | yes, and the BSDF |
 ///
-/// The default is `bvh`: at equal samples per pixel its light-only relMSE was 0.10× power
-/// selection's on the tessellated lecture scene, 0.33× on the lecture scene and 0.22× (0.003×
-/// to 0.014× on the lit ground) on `assets/parking-lot`, at 1.2× to 2.7× the time per sample.
+/// The default is `bvh-bsdf` (`cargo bench --bench variance -- --lights`, 16 spp, 8 seeds,
+/// light-only): relMSE 0.006× power selection's on `assets/parking-lot` outside the pixels that
+/// see a lamp (`bvh` 0.007×; on the glass front 0.009× against 0.060×), and on the tessellated
+/// lecture scene 0.59× of the median image-wide (`bvh` 0.83×), at 2× to 2.5× the time per
+/// sample; both BVHs lose to power on that scene's sharpest plate (see the README).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum LightSelection {
     /// Every light with probability `1/n`.
@@ -24,16 +27,19 @@ pub enum LightSelection {
     /// Proportional to power.
     Power,
     /// The light BVH of Conty Estevez & Kulla 2018.
-    #[default]
     Bvh,
+    /// The light BVH with the BSDF-aware importance of [`GlossyLobe`] (the default).
+    #[default]
+    BvhBsdf,
 }
 
 impl LightSelection {
     /// Every selection, in the order of the table above.
-    pub const ALL: [LightSelection; 3] = [
+    pub const ALL: [LightSelection; 4] = [
         LightSelection::Uniform,
         LightSelection::Power,
         LightSelection::Bvh,
+        LightSelection::BvhBsdf,
     ];
 
     /// The name used on the command line and in reports.
@@ -42,6 +48,7 @@ impl LightSelection {
             LightSelection::Uniform => "uniform",
             LightSelection::Power => "power",
             LightSelection::Bvh => "bvh",
+            LightSelection::BvhBsdf => "bvh-bsdf",
         }
     }
 }
@@ -54,7 +61,7 @@ impl fmt::Display for LightSelection {
 
 /// A light-selection name that is none of [`LightSelection::ALL`].
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown light sampler `{0}` (expected one of: uniform, power, bvh)")]
+#[error("unknown light sampler `{0}` (expected one of: uniform, power, bvh, bvh-bsdf)")]
 pub struct ParseLightSelectionError(pub String);
 
 impl FromStr for LightSelection {
@@ -113,6 +120,8 @@ enum Kind {
         bvh: LightBvh,
         /// Power selection, for the point-free `sample` and `pmf`.
         power: Box<LightSampler>,
+        /// Whether the importance takes the [`GlossyLobe`] given to `sample_at_lobe`.
+        bsdf_aware: bool,
     },
 }
 
@@ -159,10 +168,25 @@ impl LightSampler {
     /// The light BVH over `lights` ([`LightBvh::new`]); `None` if no light has positive,
     /// finite power.
     pub fn bvh(lights: &[Light]) -> Option<Self> {
+        Self::bvh_with(lights, false)
+    }
+
+    /// The light BVH over `lights` whose importance takes the BRDF's lobe into account where
+    /// the estimator passes one ([`LightSampler::sample_at_lobe`], [`GlossyLobe`]); `None` as
+    /// for [`LightSampler::bvh`].
+    pub fn bvh_bsdf(lights: &[Light]) -> Option<Self> {
+        Self::bvh_with(lights, true)
+    }
+
+    fn bvh_with(lights: &[Light], bsdf_aware: bool) -> Option<Self> {
         let bvh = LightBvh::new(lights)?;
         let power = Box::new(LightSampler::power(lights)?);
         Some(LightSampler {
-            kind: Kind::Bvh { bvh, power },
+            kind: Kind::Bvh {
+                bvh,
+                power,
+                bsdf_aware,
+            },
         })
     }
 
@@ -173,6 +197,7 @@ impl LightSampler {
             LightSelection::Uniform => LightSampler::uniform(lights.len()),
             LightSelection::Power => LightSampler::power(lights),
             LightSelection::Bvh => LightSampler::bvh(lights),
+            LightSelection::BvhBsdf => LightSampler::bvh_bsdf(lights),
         }
     }
 
@@ -181,7 +206,12 @@ impl LightSampler {
         match &self.kind {
             Kind::Uniform { .. } => LightSelection::Uniform,
             Kind::Power { .. } => LightSelection::Power,
-            Kind::Bvh { .. } => LightSelection::Bvh,
+            Kind::Bvh {
+                bsdf_aware: false, ..
+            } => LightSelection::Bvh,
+            Kind::Bvh {
+                bsdf_aware: true, ..
+            } => LightSelection::BvhBsdf,
         }
     }
 
@@ -200,18 +230,42 @@ impl LightSampler {
     /// (every emitter faces away or lies below the horizon of `sp.n`).
     #[inline]
     pub fn sample_at(&self, sp: &ShadingPoint, u: f32) -> Option<(usize, f32)> {
-        match &self.kind {
-            Kind::Bvh { bvh, .. } => bvh.sample(sp, u),
-            _ => self.sample(u),
-        }
+        self.sample_at_lobe(sp, None, u)
     }
 
     /// The probability that [`LightSampler::sample_at`] returns `index` at `sp` (0 out of
     /// range), bit for bit the pmf `sample_at` returns with it.
     #[inline]
     pub fn pmf_at(&self, sp: &ShadingPoint, index: usize) -> f32 {
+        self.pmf_at_lobe(sp, None, index)
+    }
+
+    /// [`LightSampler::sample_at`] for a receiver whose BRDF has the glossy `lobe` (the
+    /// estimator's [`GlossyLobe`], `None` for a BRDF without one): only `bvh-bsdf` uses it
+    /// ([`LightBvh::sample_lobe`]); every other selection returns exactly `sample_at`'s result.
+    #[inline]
+    pub fn sample_at_lobe(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        u: f32,
+    ) -> Option<(usize, f32)> {
         match &self.kind {
-            Kind::Bvh { bvh, .. } => bvh.pmf(sp, index),
+            Kind::Bvh {
+                bvh, bsdf_aware, ..
+            } => bvh.sample_lobe(sp, if *bsdf_aware { lobe } else { None }, u),
+            _ => self.sample(u),
+        }
+    }
+
+    /// The probability that [`LightSampler::sample_at_lobe`] returns `index` at `sp` with
+    /// `lobe`, bit for bit the pmf it returns with it.
+    #[inline]
+    pub fn pmf_at_lobe(&self, sp: &ShadingPoint, lobe: Option<&GlossyLobe>, index: usize) -> f32 {
+        match &self.kind {
+            Kind::Bvh {
+                bvh, bsdf_aware, ..
+            } => bvh.pmf_lobe(sp, if *bsdf_aware { lobe } else { None }, index),
             _ => self.pmf(index),
         }
     }

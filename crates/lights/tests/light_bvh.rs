@@ -20,15 +20,15 @@ mod common;
 use common::pdf_of;
 use glam::Vec3;
 use veach_lights::{
-    ConstantEnvironment, DirectionalLight, Light, LightBounds, LightSampler, PointLight,
-    ShadingPoint, SphereLight, SpotLight, TriangleLight, TriangleSampling,
+    ConstantEnvironment, DirectionalLight, GlossyLobe, Light, LightBounds, LightSampler,
+    PointLight, ShadingPoint, SphereLight, SpotLight, TriangleLight, TriangleSampling,
 };
 use veach_sampling::Pcg32;
 use veach_sampling::chi2::{SphericalGrid, chi2_from_counts, chi2_test};
 use veach_sampling::stats::sidak;
 
 /// Positive χ² cases in this file.
-const CASES: usize = 9;
+const CASES: usize = 11;
 const DRAWS: usize = 1_000_000;
 
 fn significance() -> f64 {
@@ -357,6 +357,91 @@ fn chi2_bvh_light_technique_directions() {
         );
         println!("chi2 bvh directions {name} ({zero} lights of pmf 0): {o}");
         assert!(zero > 0, "{name}: nothing culled");
+        assert!(o.passes(significance()), "{name}: {o}");
+    }
+}
+
+/// The BSDF-aware importance (`bvh-bsdf`, [`GlossyLobe`]) at a glossy floor point and a tilted
+/// point: χ² of "choose a light with the lobe, then `sample_li`" against
+/// `Σ_l P(l | x, n, lobe) · pdf_li_l(ω)`, the pmf returned with a sample bit for bit
+/// `pmf_at_lobe`, every light that can light the point still of positive pmf (the lobe's
+/// factor is floored, never 0), and the selection concentrated on the lights near the mirror
+/// direction: the light around it gets several times the probability plain `bvh` gives it.
+#[test]
+fn chi2_bvh_bsdf_light_technique_directions() {
+    let lights = direction_lights();
+    let plain = LightSampler::bvh(&lights).unwrap();
+    let sampler = LightSampler::bvh_bsdf(&lights).unwrap();
+    let cases = [
+        (
+            "glossy floor",
+            ShadingPoint {
+                p: Vec3::new(0.3, -0.4, 0.0),
+                n: Vec3::Z,
+            },
+            Vec3::new(-0.5, 0.4, 0.6).normalize(),
+            0.05,
+        ),
+        (
+            "glossy tilted",
+            ShadingPoint {
+                p: Vec3::new(1.2, 0.5, 0.8),
+                n: Vec3::new(-0.6, 0.2, 0.5).normalize(),
+            },
+            Vec3::new(-0.2, 0.9, 0.4).normalize(),
+            0.2,
+        ),
+    ];
+    for (k, (name, sp, wo, alpha)) in cases.into_iter().enumerate() {
+        let lobe = GlossyLobe::ward(
+            wo,
+            sp.n,
+            Vec3::splat(0.05),
+            Vec3::splat(0.8),
+            glam::Vec2::splat(alpha),
+        )
+        .unwrap();
+        let lobe = Some(&lobe);
+        for (i, l) in lights.iter().enumerate() {
+            let p = sampler.pmf_at_lobe(&sp, lobe, i);
+            if plain.pmf_at(&sp, i) > 0.0 {
+                assert!(
+                    p > 0.0,
+                    "{name}: light {i} lost its probability to the lobe"
+                );
+            }
+            if p == 0.0 && l.power() > 0.0 && !l.is_delta() {
+                assert!(
+                    !can_light(l, &sp),
+                    "{name}: light {i} has pmf 0 but lights the point"
+                );
+            }
+        }
+        // The lobe makes a difference: the light whose pmf grows most grows severalfold.
+        let gain = (0..lights.len())
+            .filter(|&i| plain.pmf_at(&sp, i) > 0.0)
+            .map(|i| sampler.pmf_at_lobe(&sp, lobe, i) / plain.pmf_at(&sp, i))
+            .fold(0.0f32, f32::max);
+        assert!(gain > 2.0, "{name}: largest pmf gain {gain}");
+        let grid = SphericalGrid::sphere(24);
+        let o = chi2_test(
+            &grid,
+            DRAWS,
+            40 + k as u64,
+            |r| {
+                let (l, pmf) = sampler.sample_at_lobe(&sp, lobe, r.next_f32())?;
+                assert_eq!(pmf.to_bits(), sampler.pmf_at_lobe(&sp, lobe, l).to_bits());
+                lights[l].sample_li(&sp, r.next_2d()).map(|s| s.wi)
+            },
+            |w| {
+                lights
+                    .iter()
+                    .enumerate()
+                    .map(|(i, l)| sampler.pmf_at_lobe(&sp, lobe, i) as f64 * pdf_of(l, &sp, w))
+                    .sum()
+            },
+        );
+        println!("chi2 bvh-bsdf directions {name} (largest pmf gain {gain:.1}): {o}");
         assert!(o.passes(significance()), "{name}: {o}");
     }
 }
