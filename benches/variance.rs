@@ -7,6 +7,7 @@
 //! cargo bench --bench variance -- --fresh   # re-render the cached references too
 //! cargo bench --bench variance -- --quick --path-only   # only the path-traced rows
 //! cargo bench --bench variance -- --samplers [--quick]   # the sampler axis instead
+//! cargo bench --bench variance -- --lights [--quick]     # light selection, optimal MIS
 //! ```
 //!
 //! `--samplers` runs the sampler axis instead of the strategy tables (`variance/samplers.rs`:
@@ -125,6 +126,8 @@
 //! reference `benches/mitsuba/cornell-mitsuba-ref.exr`: `variance-path.csv` and
 //! `variance-path.md` (see that module). `--path-only` runs only these rows.
 
+#[path = "variance/lights.rs"]
+mod lights;
 #[path = "variance/path.rs"]
 mod path;
 #[path = "variance/plot.rs"]
@@ -322,6 +325,8 @@ struct Options {
     path_only: bool,
     /// Only the sampler axis (`samplers.rs`).
     samplers_only: bool,
+    /// Only the light-selection and optimal-MIS axis (`lights.rs`).
+    lights_only: bool,
 }
 
 fn parse_options() -> Option<Options> {
@@ -331,6 +336,7 @@ fn parse_options() -> Option<Options> {
         png_text: true,
         path_only: false,
         samplers_only: false,
+        lights_only: false,
     };
     for arg in std::env::args().skip(1) {
         match arg.as_str() {
@@ -339,6 +345,8 @@ fn parse_options() -> Option<Options> {
             "--no-png-text" => o.png_text = false,
             "--path-only" => o.path_only = true,
             "--samplers" => o.samplers_only = true,
+            "--lights" => o.lights_only = true,
+            a if a.starts_with("--rows=") => {}
             "--bench" => {}
             "-h" | "--help" => {
                 println!(
@@ -347,7 +355,10 @@ fn parse_options() -> Option<Options> {
                      --fresh        re-render the cached references\n\
                      --no-png-text  draw the PNG charts without text (no font needed)\n\
                      --path-only    only the path-traced Cornell box rows\n\
-                     --samplers     the sampler axis instead (sobol vs independent at 64 spp)"
+                     --samplers     the sampler axis instead (sobol vs independent at 64 spp)\n\
+                     --lights       the light-selection / optimal-MIS axis instead\n\
+                     --rows=A,B     with --lights: only these rows (parking-lot, veach-mis-tess,\n\
+                                    veach-mis, veach-mis optimal)"
                 );
                 return None;
             }
@@ -866,6 +877,17 @@ fn main() -> Result<()> {
             start.elapsed().as_secs_f64()
         );
         return samplers::write(&sampler_rows, &out, &header);
+    }
+    if options.lights_only {
+        let rows = lights::run(options.quick, &cache)?;
+        let header = format!(
+            "Light axis ({} run, {} threads, load average {load_before} -> {}, {:.0} s)",
+            budget.name,
+            rayon::current_num_threads(),
+            load_average(),
+            start.elapsed().as_secs_f64()
+        );
+        return lights::write(&rows, &out, &header);
     }
     let mut results = Vec::new();
     for spec in SCENES {
