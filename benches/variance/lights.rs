@@ -4,8 +4,13 @@
 //! at equal time.
 //!
 //! ```text
-//! cargo bench --bench variance -- --lights [--quick] [--rows=parking-lot,veach-mis-tess,veach-mis]
+//! cargo bench --bench variance -- --lights [--quick] [--rows=parking-lot,veach-mis-tess,...]
 //! ```
+//!
+//! Rows: `parking-lot`, `veach-mis-tess`, `veach-mis-tess 256 spp`, `veach-mis`, `veach-mis
+//! optimal` (`--rows=` takes a comma-separated list of them). The full run took ~12 min on 2
+//! loaded cores, about 4 of them the six references (cached afterwards); `--quick` renders
+//! smaller images against 256-spp references.
 //!
 //! ## What is measured
 //!
@@ -30,15 +35,16 @@
 //! reported (never subtracted). The references are cached in `target/veach-bench/`.
 //!
 //! **Regions** come from the pixels' footprints ([`regions::classify`], 4 × 4 camera rays per
-//! pixel): `emitter` holds every pixel within one pixel of an emitter seen directly — their error
+//! pixel): `emitter` holds every pixel within one pixel of an emitter that one of 16 × 16 camera
+//! rays through it hits (the parking lot's far lamps are a tenth of a pixel) — their error
 //! is the anti-aliasing noise of a light's silhouette, the same under every light selection
 //! (the camera ray's jitter, not the light sample, decides it) — then one region per material
 //! whose footprint covers the whole pixel, and `mixed` for the rest. `metric` is every pixel but
 //! the emitter region (the metric of the strategy tables), `image` every pixel.
 //!
-//! Reported per row, region and arm: median and mean over the seeds of relMSE; the ratio
-//! arm₁ / arm₀ of the medians and of the means (equal spp); and the ratio at equal time,
-//! `(relMSE₁ · t₁) / (relMSE₀ · t₀)` of the medians, with t the median CPU time of a render
+//! Reported per row, region and arm: median and mean over the seeds of relMSE; the ratio of
+//! each arm to the first of the medians and of the means (equal spp); and the ratio at equal
+//! time, `(relMSE · t) / (relMSE₀ · t₀)` of the medians, with t the median CPU time of a render
 //! (all threads, `clock_gettime(CLOCK_PROCESS_CPUTIME_ID)`): for an unbiased estimator relMSE ∝
 //! 1/time, so this is the ratio the two arms would reach in the same time. Outputs
 //! `lights.csv` and `lights-table.md`.
