@@ -38,10 +38,10 @@
 //! min/max order turns into "no constraint", never into a cull).
 //!
 //! **Small meshes** (at most [`PACKED_MAX_TRIANGLES`] valid triangles) are not traversed: the
-//! unfiltered queries test every triangle, four per SIMD test ([`PackedTriangles`]), which is
-//! cheaper than a tree walk at that size and returns the same hits bit for bit (the lowest slot
-//! wins exact ties, where the tree's first-found order may pick the other triangle of a shared
-//! edge at the same `t`).
+//! unfiltered queries test every triangle, four or eight per SIMD test ([`PackedTriangles`]),
+//! which is cheaper than a tree walk at that size and returns the same hits bit for bit (the
+//! lowest slot wins exact ties, where the tree's first-found order may pick the other triangle
+//! of a shared edge at the same `t`).
 //!
 //! **Filtered queries.** [`Bvh::intersect_filtered`] and [`Bvh::occluded_filtered`] run the same
 //! traversal but count a triangle hit only if a [`HitFilter`] accepts it (alpha-tested
@@ -68,6 +68,7 @@ use obvhs::{
     traverse,
 };
 
+use crate::hugepage::copy_to_huge_pages;
 use crate::packed::{PACKED_MAX_TRIANGLES, PackedTriangles};
 use crate::{Hit, Ray, TriangleHit, WatertightRay};
 
@@ -316,6 +317,9 @@ impl Bvh {
             .iter()
             .map(|&i| triangles[i as usize].map(Vec3A::from))
             .collect();
+        // What traversal reads at random, on huge pages where the system allows (TLB reach).
+        let tris = copy_to_huge_pages(&tris);
+        cwbvh.nodes = copy_to_huge_pages(&cwbvh.nodes);
         cwbvh.primitive_indices = Vec::new();
         let bounds = (cwbvh.total_aabb.min.into(), cwbvh.total_aabb.max.into());
         let depth = max_depth(&cwbvh);

@@ -21,6 +21,7 @@
 //! through a closed mesh.
 
 pub mod bvh;
+mod hugepage;
 pub mod offset;
 pub mod packed;
 pub mod sphere;
