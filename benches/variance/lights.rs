@@ -53,7 +53,7 @@ use crate::{Cache, Fnv, Loaded, Result, load_average, median, regions, rel_mse_m
 use std::path::Path;
 use veach::TracedScene;
 use veach::image_io::{RenderInfo, RgbImage, read_exr, write_exr};
-use veach::integrator::{Film, FilmLayers, PinholeCamera, RenderSettings, Strategy, WeightKind};
+use veach::integrator::{Film, PinholeCamera, Strategy, WeightKind};
 use veach::lights::LightSelection;
 use veach::sampling::SamplerKind;
 use veach::scene::{LoadOptions, TriangleSampling, load};
@@ -207,6 +207,7 @@ fn load_with(path: &Path, size: (u32, u32), selection: LightSelection) -> Result
     Ok(Loaded { traced, camera })
 }
 
+/// One render and its CPU seconds ([`crate::timed_render_with`]).
 fn render(
     scene: &Loaded,
     strategy: Strategy,
@@ -215,27 +216,8 @@ fn render(
     seed: u64,
     sampler: SamplerKind,
 ) -> (Film, f64) {
-    let settings = RenderSettings {
-        sampler,
-        width: size.0,
-        height: size.1,
-        spp,
-        time_limit: None,
-        seed,
-        pass_spp: spp,
-        layers: FilmLayers::IMAGE,
-        ..Default::default()
-    };
-    let cpu = crate::process_cpu_seconds();
-    let film = veach::integrator::render_strategy(
-        &scene.traced,
-        &scene.camera,
-        strategy,
-        &settings,
-        None,
-        &|_| {},
-    );
-    (film, crate::process_cpu_seconds() - cpu)
+    let (film, cost) = crate::timed_render_with(scene, strategy, size, spp, seed, sampler);
+    (film, cost.cpu)
 }
 
 fn image(size: (u32, u32), film: &Film) -> RgbImage {
