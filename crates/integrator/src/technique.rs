@@ -13,7 +13,7 @@ use crate::shading::ShadingContext;
 use glam::Vec3;
 use std::ops::{Index, IndexMut};
 use veach_accel::{offset_ray_origin, spawn_ray_to};
-use veach_lights::LightPdf;
+use veach_lights::{GlossyLobe, LightPdf, LightSelection};
 use veach_sampling::{Draw, PdfSolidAngle, Sampler, dims};
 
 /// A sampling technique of direct lighting.
@@ -177,7 +177,7 @@ pub fn light_technique_sample<S: DirectScene, R: Sampler>(
     let (index, pmf) =
         scene
             .light_sampler()
-            .sample_at_lobe(&sp, sc.light_lobe().as_ref(), u_select)?;
+            .sample_at_lobe(&sp, selection_lobe(scene, sc).as_ref(), u_select)?;
     let u = sampler.sample_2d(Draw::new(dims::LIGHT_POINT, j, n));
     let light = &scene.lights()[index];
     let ls = light.sample_li(&sp, u)?;
@@ -221,6 +221,18 @@ pub fn light_technique_sample<S: DirectScene, R: Sampler>(
     Some(out)
 }
 
+/// The receiver's glossy lobe where the light selection uses it (`bvh-bsdf`), else `None`
+/// without computing it: both techniques pass the selection this same lobe at a shading point,
+/// so the BSDF technique's pmf is the light technique's.
+#[inline]
+fn selection_lobe<S: DirectScene>(scene: &S, sc: &ShadingContext) -> Option<GlossyLobe> {
+    if scene.light_sampler().selection() == LightSelection::BvhBsdf {
+        sc.light_lobe()
+    } else {
+        None
+    }
+}
+
 /// The radiance that a ray from `sc` toward `wi` receives from an emitter it hits first (or
 /// from the environment if it escapes), the light technique's density for that direction
 /// (selection pmf included; 0 where no emitter is reached) and the hit.
@@ -232,9 +244,10 @@ fn emitter_along<S: DirectScene>(
 ) -> (Vec3, PdfSolidAngle, Option<SurfaceHit>) {
     let origin = offset_ray_origin(sc.p, sc.ng, wi);
     let sp = sc.shading_point();
-    let lobe = sc.light_lobe();
     let lights = scene.lights();
     let sampler = scene.light_sampler();
+    // The selection pmf, asked for only where an emitter is reached.
+    let pmf = |l: u32| sampler.pmf_at_lobe(&sp, selection_lobe(scene, sc).as_ref(), l as usize);
     let hit = scene.intersect(origin, wi);
     let (le, pdf) = match hit {
         Some(hit) => match hit.light {
@@ -246,10 +259,7 @@ fn emitter_along<S: DirectScene>(
                 } else {
                     (
                         le,
-                        PdfSolidAngle(
-                            light.pdf_li(&sp, wi, hit.p).value()
-                                * sampler.pmf_at_lobe(&sp, lobe.as_ref(), l as usize),
-                        ),
+                        PdfSolidAngle(light.pdf_li(&sp, wi, hit.p).value() * pmf(l)),
                     )
                 }
             }
@@ -259,8 +269,7 @@ fn emitter_along<S: DirectScene>(
             Some(e) => {
                 let light = &lights[e as usize];
                 let le = light.le(sc.p + wi, Vec3::ZERO, -wi);
-                let pdf = light.pdf_li(&sp, wi, sc.p + wi).value()
-                    * sampler.pmf_at_lobe(&sp, lobe.as_ref(), e as usize);
+                let pdf = light.pdf_li(&sp, wi, sc.p + wi).value() * pmf(e);
                 (le, PdfSolidAngle(pdf))
             }
             None => (Vec3::ZERO, PdfSolidAngle(0.0)),
