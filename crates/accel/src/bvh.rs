@@ -68,7 +68,7 @@ use obvhs::{
     traverse,
 };
 
-use crate::hugepage::copy_to_huge_pages;
+use crate::hugepage::{copy_to_huge_pages, with_capacity_on_huge_pages};
 use crate::packed::{PACKED_MAX_TRIANGLES, PackedTriangles};
 use crate::{Hit, Ray, TriangleHit, WatertightRay};
 
@@ -313,12 +313,13 @@ impl Bvh {
             .iter()
             .map(|&k| valid[k as usize])
             .collect();
-        let tris: Vec<[Vec3A; 3]> = prim_ids
-            .iter()
-            .map(|&i| triangles[i as usize].map(Vec3A::from))
-            .collect();
         // What traversal reads at random, on huge pages where the system allows (TLB reach).
-        let tris = copy_to_huge_pages(&tris);
+        let mut tris = with_capacity_on_huge_pages(prim_ids.len());
+        tris.extend(
+            prim_ids
+                .iter()
+                .map(|&i| triangles[i as usize].map(Vec3A::from)),
+        );
         cwbvh.nodes = copy_to_huge_pages(&cwbvh.nodes);
         cwbvh.primitive_indices = Vec::new();
         let bounds = (cwbvh.total_aabb.min.into(), cwbvh.total_aabb.max.into());

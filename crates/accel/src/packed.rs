@@ -223,12 +223,17 @@ struct Group<V> {
 /// packing: 517 M → 473 M); the tree is used again above [`PACKED_MAX_TRIANGLES`].
 #[derive(Clone, Debug)]
 pub struct PackedTriangles {
-    groups: Vec<Group<Vec4>>,
-    /// The same groups eight wide, when the CPU has AVX.
-    #[cfg(target_arch = "x86_64")]
-    groups8: Option<Vec<Group<avx::F8>>>,
+    groups: Groups,
     /// The same triangles, one per slot, for the lanes that need the scalar test.
     tris: Vec<[Vec3A; 3]>,
+}
+
+/// The groups of one lane width: eight wide only where the CPU has AVX.
+#[derive(Clone, Debug)]
+enum Groups {
+    Narrow(Vec<Group<Vec4>>),
+    #[cfg(target_arch = "x86_64")]
+    Wide(Vec<Group<avx::F8>>),
 }
 
 /// One group's test: per lane `t`, the edge functions `e1`, `e2` and `1/det`, `hit` (a valid
@@ -369,22 +374,30 @@ impl PackedTriangles {
     /// Packs `tris`, four wide, or eight wide if `wide` (honoured only on x86-64, and only if
     /// the CPU has AVX): for tests that compare the two.
     pub fn with_width(tris: &[[Vec3A; 3]], wide: bool) -> Self {
-        let _ = wide;
+        #[cfg(target_arch = "x86_64")]
+        let groups = if wide && std::arch::is_x86_feature_detected!("avx") {
+            Groups::Wide(pack(tris))
+        } else {
+            Groups::Narrow(pack(tris))
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let groups = {
+            let _ = wide;
+            Groups::Narrow(pack(tris))
+        };
         PackedTriangles {
-            groups: pack(tris),
-            #[cfg(target_arch = "x86_64")]
-            groups8: (wide && std::arch::is_x86_feature_detected!("avx")).then(|| pack(tris)),
+            groups,
             tris: tris.to_vec(),
         }
     }
 
     /// Lanes per group of the test in use (4 or 8).
     pub fn width(&self) -> usize {
-        #[cfg(target_arch = "x86_64")]
-        if self.groups8.is_some() {
-            return 8;
+        match &self.groups {
+            Groups::Narrow(_) => 4,
+            #[cfg(target_arch = "x86_64")]
+            Groups::Wide(_) => 8,
         }
-        4
     }
 
     /// Number of triangles.
@@ -407,23 +420,23 @@ impl PackedTriangles {
     /// equal `t`.
     #[inline]
     pub fn closest(&self, w: &WatertightRay, t_max: f32) -> Option<(u32, TriangleHit)> {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(g8) = &self.groups8 {
-            // SAFETY: `groups8` exists only if the CPU has AVX.
-            return unsafe { self.closest_avx(g8, w, t_max) };
+        match &self.groups {
+            Groups::Narrow(g) => self.closest_in(g, w, t_max),
+            // SAFETY: `Wide` groups exist only if the CPU has AVX.
+            #[cfg(target_arch = "x86_64")]
+            Groups::Wide(g) => unsafe { self.closest_avx(g, w, t_max) },
         }
-        self.closest_in(&self.groups, w, t_max)
     }
 
     /// `true` iff some triangle is hit in `(0, t_max)`.
     #[inline]
     pub fn occluded(&self, w: &WatertightRay, t_max: f32) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(g8) = &self.groups8 {
-            // SAFETY: `groups8` exists only if the CPU has AVX.
-            return unsafe { self.occluded_avx(g8, w, t_max) };
+        match &self.groups {
+            Groups::Narrow(g) => self.occluded_in(g, w, t_max),
+            // SAFETY: `Wide` groups exist only if the CPU has AVX.
+            #[cfg(target_arch = "x86_64")]
+            Groups::Wide(g) => unsafe { self.occluded_avx(g, w, t_max) },
         }
-        self.occluded_in(&self.groups, w, t_max)
     }
 
     #[cfg(target_arch = "x86_64")]

@@ -55,16 +55,15 @@ impl Spheres {
         let groups = spheres
             .chunks(4)
             .map(|chunk| {
-                let lane = |i: usize| chunk[i.min(chunk.len() - 1)];
-                let get = |f: &dyn Fn((Vec3, f32)) -> f32| {
-                    Vec4::new(f(lane(0)), f(lane(1)), f(lane(2)), f(lane(3)))
+                let lane = |i: usize| {
+                    let (c, r) = chunk[i.min(chunk.len() - 1)];
+                    Vec4::new(c.x, c.y, c.z, r)
                 };
-                [
-                    get(&|s| s.0.x),
-                    get(&|s| s.0.y),
-                    get(&|s| s.0.z),
-                    get(&|s| s.1),
-                ]
+                // Lanes as rows, then transposed: x, y, z, r of the four spheres.
+                glam::Mat4::from_cols(lane(0), lane(1), lane(2), lane(3))
+                    .transpose()
+                    .to_cols_array_2d()
+                    .map(Vec4::from_array)
             })
             .collect();
         Spheres {
