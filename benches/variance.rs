@@ -634,6 +634,11 @@ pub fn rel_mse_masked(x: &[Vec3], r: &[Vec3], pixels: impl Iterator<Item = usize
     if n == 0 { 0.0 } else { sum / n as f64 }
 }
 
+/// The arithmetic mean; NaN for none.
+pub fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
 /// The median (mean of the middle two for an even count); NaN for none.
 pub fn median(values: &[f64]) -> f64 {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();

@@ -464,16 +464,12 @@ pub fn run(quick: bool, cache: &Cache) -> Result<Vec<RowResult>> {
     Ok(out)
 }
 
-fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len() as f64
-}
-
 /// (median relMSE, mean relMSE) of arm `a` over region `k`, and the arm's median CPU seconds.
 fn summary(r: &RowResult, a: usize, k: usize) -> (f64, f64, f64) {
     let m: Vec<&Measure> = r.measures.iter().filter(|m| m.arm == a).collect();
     let rel: Vec<f64> = m.iter().map(|m| m.rel_mse[k]).collect();
     let cpu: Vec<f64> = m.iter().map(|m| m.cpu_seconds).collect();
-    (median(&rel), mean(&rel), median(&cpu))
+    (median(&rel), crate::mean(&rel), median(&cpu))
 }
 
 /// The markdown rows of one row result: a line per region and arm, the ratios against the

@@ -256,10 +256,6 @@ pub fn run(quick: bool, cache: &Cache) -> Result<Vec<RowResult>> {
     Ok(out)
 }
 
-fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len() as f64
-}
-
 /// Per-sampler summary of a row: (median relMSE, mean relMSE, median image relMSE, mean image
 /// relMSE, samples/s from the median CPU time).
 fn summary(r: &RowResult, sampler: SamplerKind) -> [f64; 5] {
@@ -274,9 +270,9 @@ fn summary(r: &RowResult, sampler: SamplerKind) -> [f64; 5] {
     let samples = (r.row.size.0 * r.row.size.1 * SPP) as f64;
     [
         median(&rel),
-        mean(&rel),
+        crate::mean(&rel),
         median(&img),
-        mean(&img),
+        crate::mean(&img),
         samples / median(&cpu),
     ]
 }
