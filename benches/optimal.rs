@@ -1,7 +1,7 @@
 //! # Optimal MIS against the balance heuristic (Kondapaneni et al. 2019)
 //!
 //! ```text
-//! cargo bench --bench optimal              # 160 × 90, 64 spp, 8 seeds (~4 min on 2 cores)
+//! cargo bench --bench optimal              # 160 × 90, 64 spp, 8 seeds (~6 min on 2 cores)
 //! cargo bench --bench optimal -- --quick   # 96 × 54, 32 spp, 4 seeds
 //! ```
 //!
@@ -10,11 +10,15 @@
 //! each seed:
 //!
 //! * `balance`: the balance heuristic;
-//! * `optimal`: optimal MIS with α per pixel solved from the pixel's earlier samples
-//!   (`render_optimal(.., None, ..)`, what `veach render --mis optimal` does);
-//! * `oracle`: optimal MIS with α from a pilot of `ORACLE_SPP` samples per pixel of another
-//!   seed (`estimate_alpha`): the bound that a well-estimated α reaches. The pilot's cost is not
-//!   in its time.
+//! * `optimal, … cross-fitted α`: optimal MIS with α per pixel cross-fitted from the pixel's
+//!   own samples (`render_optimal(.., None, ..)`, what `veach render --mis optimal` does: each
+//!   of `OPTIMAL_FOLDS` folds of the samples weighted by the α of the others);
+//! * `optimal, … oracle α`: optimal MIS with α from a pilot of `ORACLE_SPP` samples per pixel of
+//!   another seed (`estimate_alpha`): the bound that a well-estimated α reaches. The pilot's
+//!   cost is not in its time;
+//!
+//! each with one light group (the paper's two techniques, α_L p_L + α_B p_B) and with one group
+//! per light (the scene's four spheres: α_l P(l) p_l per light, + α_B p_B),
 //!
 //! and reports relMSE against a converged reference (balance, Sobol, `REFERENCE_SPP`, seed 1000:
 //! another estimator, sampler and seed than the rows measured), image-wide and over the pixels
@@ -29,8 +33,8 @@ use veach::TracedScene;
 use veach::glam::Vec3;
 use veach::image_io::{read_exr, write_exr};
 use veach::integrator::{
-    DirectLighting, DirectScene, OptimalWeight, PinholeCamera, RenderSettings, Strategy,
-    WeightKind, estimate_alpha, render_optimal, render_strategy,
+    DirectLighting, DirectScene, LIGHT_GROUPS, OptimalWeight, PinholeCamera, RenderSettings,
+    Strategy, WeightKind, estimate_alpha, render_optimal, render_strategy,
 };
 use veach::sampling::SamplerKind;
 use veach::scene::{LoadOptions, load};
@@ -133,46 +137,56 @@ fn main() {
         .collect();
     let all = vec![true; (w * h) as usize];
 
-    let estimator = DirectLighting {
-        weight: OptimalWeight::default(),
+    // One light group (the paper's two-technique form α_L p_L + α_B p_B) and one group per
+    // light (the scene's four spheres: α_l P(l) p_l per light + α_B p_B).
+    let arms = [1u32, LIGHT_GROUPS as u32].map(|groups| DirectLighting {
+        weight: OptimalWeight::with_light_groups(groups),
         light_samples: 1,
         bsdf_samples: 1,
-    };
+    });
     let balance = Strategy::Multi {
         weight: WeightKind::Balance,
         light_samples: 1,
         bsdf_samples: 1,
     };
-    let names = ["balance", "optimal", "oracle"];
+    let names = [
+        "balance",
+        "optimal, one light group, cross-fitted α",
+        "optimal, one light group, oracle α",
+        "optimal, per light, cross-fitted α",
+        "optimal, per light, oracle α",
+    ];
     // rows[strategy] = per seed (relMSE image, relMSE no-emitter, seconds)
-    let mut rows: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); 3];
+    let mut rows: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); names.len()];
     for seed in 1..=seeds {
         let s = settings(w, h, spp, seed, SamplerKind::Independent);
         let t = Instant::now();
         let b = render_strategy(&traced, &camera, balance, &s, None, &quiet).mean();
-        let tb = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let o = render_optimal(&traced, &camera, &estimator, &s, None, None, &quiet).mean();
-        let to = t.elapsed().as_secs_f64();
-        let pilot = settings(w, h, ORACLE_SPP, 5000 + seed, SamplerKind::Independent);
-        let alpha = estimate_alpha(&traced, &camera, &estimator, &pilot);
-        let t = Instant::now();
-        let oracle =
-            render_optimal(&traced, &camera, &estimator, &s, Some(&alpha), None, &quiet).mean();
-        let tr = t.elapsed().as_secs_f64();
-        for (k, (img, secs)) in [(b, tb), (o, to), (oracle, tr)].into_iter().enumerate() {
+        let mut images = vec![(b, t.elapsed().as_secs_f64())];
+        for estimator in &arms {
+            let t = Instant::now();
+            let o = render_optimal(&traced, &camera, estimator, &s, None, None, &quiet).mean();
+            images.push((o, t.elapsed().as_secs_f64()));
+            let pilot = settings(w, h, ORACLE_SPP, 5000 + seed, SamplerKind::Independent);
+            let alpha = estimate_alpha(&traced, &camera, estimator, &pilot);
+            let t = Instant::now();
+            let oracle =
+                render_optimal(&traced, &camera, estimator, &s, Some(&alpha), None, &quiet).mean();
+            images.push((oracle, t.elapsed().as_secs_f64()));
+        }
+        for (k, (img, secs)) in images.into_iter().enumerate() {
             rows[k].push((
                 rel_mse(&img, &reference, &all),
                 rel_mse(&img, &reference, &keep),
                 secs,
             ));
         }
-        eprintln!(
-            "seed {seed}: relMSE balance {:.5}, optimal {:.5}, oracle {:.5}",
-            rows[0][rows[0].len() - 1].0,
-            rows[1][rows[1].len() - 1].0,
-            rows[2][rows[2].len() - 1].0
-        );
+        let last: Vec<String> = rows
+            .iter()
+            .zip(names)
+            .map(|(r, n)| format!("{n} {:.5}", r[r.len() - 1].0))
+            .collect();
+        eprintln!("seed {seed}: relMSE {}", last.join(", "));
     }
     println!(
         "\nassets/veach-mis {w}x{h}, {spp} spp, 1 + 1, independent sampler, {seeds} seeds (medians); reference: balance, Sobol, {REFERENCE_SPP} spp, seed 1000\n"

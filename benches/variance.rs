@@ -357,8 +357,9 @@ fn parse_options() -> Option<Options> {
                      --path-only    only the path-traced Cornell box rows\n\
                      --samplers     the sampler axis instead (sobol vs independent at 64 spp)\n\
                      --lights       the light-selection / optimal-MIS axis instead\n\
-                     --rows=A,B     with --lights: only these rows (parking-lot, veach-mis-tess,\n\
-                                    veach-mis, veach-mis optimal)"
+                     --rows=A,B     with --lights: only these rows (parking-lot, parking-lot 256\n\
+                                    spp, veach-mis-tess, veach-mis-tess 256 spp, veach-mis,\n\
+                                    veach-mis optimal)"
                 );
                 return None;
             }

@@ -549,7 +549,8 @@ fn render(args: RenderArgs) -> Result<()> {
         let settings = RenderSettings {
             width,
             height,
-            spp: 1,
+            // Optimal MIS cross-fits α from all of a pixel's samples: replay with the render's.
+            spp: if optimal { args.spp.unwrap_or(64) } else { 1 },
             time_limit: None,
             seed: args.seed,
             pass_spp: 1,

@@ -7,7 +7,7 @@
 //! cargo bench --bench variance -- --lights [--quick] [--rows=parking-lot,veach-mis-tess,...]
 //! ```
 //!
-//! Rows: `parking-lot`, `veach-mis-tess`, `veach-mis-tess 256 spp`, `veach-mis`, `veach-mis
+//! Rows: `parking-lot`, `parking-lot 256 spp`, `veach-mis-tess`, `veach-mis-tess 256 spp`, `veach-mis`, `veach-mis
 //! optimal` (`--rows=` takes a comma-separated list of them). The full run took ~12 min on 2
 //! loaded cores, about 4 of them the six references (cached afterwards); `--quick` renders
 //! smaller images against 256-spp references.
@@ -132,6 +132,14 @@ pub fn rows(quick: bool) -> (Vec<Row>, u32) {
             size: lot,
             spp: 16,
             ref_spp,
+            arms: selection_arms(),
+        },
+        Row {
+            id: "parking-lot 256 spp",
+            path: "assets/parking-lot/scene.toml",
+            size: lot,
+            spp: 256,
+            ref_spp: ref_spp * 4,
             arms: selection_arms(),
         },
         Row {

@@ -4,9 +4,14 @@
 use crate::optimal::MisMoments;
 use crate::scene::DirectScene;
 use crate::shading::ShadingContext;
-use crate::technique::{PerTechnique, Technique, bsdf_technique_sample, light_technique_sample};
+use crate::technique::{
+    Densities, PerTechnique, Technique, bsdf_technique_sample, light_group_masses,
+    light_technique_draw, light_technique_sample,
+};
 use crate::weight::MisWeight;
 use glam::Vec3;
+use veach_lights::LightPdf;
+use veach_sampling::PdfSolidAngle;
 use veach_sampling::{Draw, Sampler, dims};
 
 /// One estimate of the reflected direct radiance at a shading point, split by technique.
@@ -66,38 +71,55 @@ impl<W: MisWeight> DirectLighting<W> {
         let mut out = DirectEstimate::default();
         let n = PerTechnique::new(self.light_samples as f32, self.bsdf_samples as f32);
         if !sc.sees_viewer() {
-            if W::NEEDS_ZERO_SAMPLES {
-                out.moments
-                    .add_empty(Technique::Light, self.light_samples, &n);
-                out.moments
-                    .add_empty(Technique::Bsdf, self.bsdf_samples, &n);
-            }
+            // f = 0 over the whole domain: the estimate is exactly 0, control variate or not.
             return out;
+        }
+        let groups = self.weight.light_groups();
+        if W::NEEDS_ZERO_SAMPLES && self.light_samples > 0 {
+            let masses = light_group_masses(scene, sc, groups.max(1));
+            out.weighted.light += self.weight.constant_term(&masses, &n);
+            out.moments.add_constant(&masses, groups, &n);
         }
 
         for j in 0..self.light_samples {
-            let Some(s) = light_technique_sample(scene, sc, sampler, j, self.light_samples) else {
-                if W::NEEDS_ZERO_SAMPLES {
-                    out.moments.add_empty(Technique::Light, 1, &n);
+            let s = match light_technique_draw(scene, sc, sampler, j, self.light_samples) {
+                Ok(s) => s,
+                Err(chosen) => {
+                    if W::NEEDS_ZERO_SAMPLES {
+                        // An atom of the light technique (density only under it, f = 0).
+                        let atom = Densities {
+                            light: LightPdf::Delta,
+                            bsdf: PdfSolidAngle(0.0),
+                        };
+                        let (t, z) = (Technique::Light, Vec3::ZERO);
+                        out.weighted.light +=
+                            self.weight.contribution_from(t, chosen, z, &atom, &n);
+                        out.moments.add_sample(t, chosen, z, &atom, &n, groups);
+                    }
+                    continue;
                 }
-                continue;
             };
             if s.value == Vec3::ZERO && !W::NEEDS_ZERO_SAMPLES {
                 continue;
             }
             // Equal to `s.densities` wherever `value` ≠ 0.
             let d = s.shared_domain_densities();
-            out.weighted.light += self.weight.contribution(Technique::Light, s.value, &d, &n);
+            let emitter = Some(s.light as u32);
+            out.weighted.light +=
+                self.weight
+                    .contribution_from(Technique::Light, emitter, s.value, &d, &n);
             out.unweighted.light += s.value / n.light;
             if W::NEEDS_ZERO_SAMPLES {
-                out.moments.add_sample(Technique::Light, s.value, &d, &n);
+                out.moments
+                    .add_sample(Technique::Light, emitter, s.value, &d, &n, groups);
             }
         }
 
         for j in 0..self.bsdf_samples {
             let Some(s) = bsdf_technique_sample(scene, sc, sampler, j, self.bsdf_samples) else {
                 if W::NEEDS_ZERO_SAMPLES {
-                    out.moments.add_empty(Technique::Bsdf, 1, &n);
+                    // Its contribution `α_B/n_B − α_B r_B` is 0; A_BB still counts it.
+                    out.moments.add_empty_bsdf(1, &n);
                 }
                 continue;
             };
@@ -105,10 +127,13 @@ impl<W: MisWeight> DirectLighting<W> {
                 continue;
             }
             let d = s.densities;
-            out.weighted.bsdf += self.weight.contribution(Technique::Bsdf, s.value, &d, &n);
+            out.weighted.bsdf +=
+                self.weight
+                    .contribution_from(Technique::Bsdf, s.emitter, s.value, &d, &n);
             out.unweighted.bsdf += s.value / n.bsdf;
             if W::NEEDS_ZERO_SAMPLES {
-                out.moments.add_sample(Technique::Bsdf, s.value, &d, &n);
+                out.moments
+                    .add_sample(Technique::Bsdf, s.emitter, s.value, &d, &n, groups);
             }
         }
         out.radiance = out.weighted.light + out.weighted.bsdf;

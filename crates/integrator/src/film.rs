@@ -162,6 +162,21 @@ pub struct FilmSample {
     pub hit: bool,
 }
 
+impl FilmSample {
+    /// Whether [`Film::accumulate`] keeps this sample: every radiance value — `emission`,
+    /// `direct`, their sum and the technique values — finite and within the fixed-point range.
+    #[inline]
+    pub fn accepted(&self) -> bool {
+        in_range(self.emission + self.direct)
+            && in_range(self.emission)
+            && in_range(self.direct)
+            && in_range(self.weighted[0])
+            && in_range(self.weighted[1])
+            && in_range(self.unweighted[0])
+            && in_range(self.unweighted[1])
+    }
+}
+
 /// A pixel's sample counts.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct PixelCounts {
@@ -346,14 +361,7 @@ impl Film {
     pub fn accumulate(&mut self, index: usize, s: &FilmSample) {
         let value = s.emission + s.direct;
         let counts = &mut self.counts[index];
-        let ok = in_range(value)
-            && in_range(s.emission)
-            && in_range(s.direct)
-            && in_range(s.weighted[0])
-            && in_range(s.weighted[1])
-            && in_range(s.unweighted[0])
-            && in_range(s.unweighted[1]);
-        if !ok {
+        if !s.accepted() {
             let finite = value.is_finite()
                 && s.emission.is_finite()
                 && s.direct.is_finite()
@@ -403,6 +411,22 @@ impl Film {
             for c in 0..3 {
                 sq[c] = sq[c].wrapping_add(U256::square(q[c]));
             }
+        }
+    }
+
+    /// Adds `value` to the pixel's radiance sum and `weighted` to its technique shares (when
+    /// accumulated), without counting a sample: a correction that belongs to samples already
+    /// accumulated (optimal MIS's α, applied once it is known). The variance layer is not
+    /// changed. Values beyond the fixed-point range are not added.
+    pub(crate) fn add_to_sums(&mut self, index: usize, value: Vec3, weighted: [Vec3; 2]) {
+        if !(in_range(value) && in_range(weighted[0]) && in_range(weighted[1])) {
+            return;
+        }
+        let sums = &mut self.sums[index * self.stride..(index + 1) * self.stride];
+        add3(&mut sums[0..3], value);
+        if self.layers.techniques {
+            add3(&mut sums[3..6], weighted[0]);
+            add3(&mut sums[6..9], weighted[1]);
         }
     }
 

@@ -84,18 +84,18 @@ mod weight;
 pub use camera::PinholeCamera;
 pub use estimator::{DirectEstimate, DirectLighting, OneSampleMis};
 pub use film::{Film, FilmError, FilmLayers, FilmSample, Layer, PixelCounts, PixelStats, fixed};
-pub use optimal::{MisMoments, OptimalWeight, solve_alpha};
+pub use optimal::{BASIS, LIGHT_GROUPS, MisMoments, OptimalWeight, light_group, solve_alpha};
 pub use path::{PathTracer, RussianRoulette};
 pub use render::{
-    AlphaMap, DirectEstimator, OPTIMAL_FIRST_ALPHA_SAMPLE, Part, Progress, RenderSettings,
-    SampleReplay, Strategy, WithEstimator, estimate_alpha, render, render_optimal, render_strategy,
-    render_with, replay_sample, replay_strategy,
+    AlphaMap, DirectEstimator, OPTIMAL_FOLDS, Part, Progress, RenderSettings, SampleReplay,
+    Strategy, WithEstimator, estimate_alpha, render, render_optimal, render_strategy, render_with,
+    replay_sample, replay_strategy,
 };
 pub use scene::{DirectScene, SurfaceHit, SurfaceMaterial};
 pub use shading::ShadingContext;
 pub use technique::{
     BsdfTechniqueSample, Densities, LightTechniqueSample, PerTechnique, Technique,
-    bsdf_technique_sample, light_technique_sample,
+    bsdf_technique_sample, light_group_masses, light_technique_draw, light_technique_sample,
 };
 pub use weight::{
     ArithmeticMean, Balance, Cutoff, MAXIMUM_TIE_TOLERANCE, Maximum, MisWeight, Power, WeightKind,

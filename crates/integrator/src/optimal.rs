@@ -1,7 +1,7 @@
 //! Optimal MIS weights (Kondapaneni, Vévoda, Grittmann, Šik, Slusallek & Křivánek 2019,
 //! "Optimal Multiple Importance Sampling", ACM TOG 38(4)): balance plus a control variate.
 //!
-//! With techniques i (here light and BSDF), nᵢ samples Xᵢⱼ ~ pᵢ each and any coefficients αᵢ,
+//! With techniques i (light and BSDF), nᵢ samples Xᵢⱼ ~ pᵢ each and any coefficients αᵢ,
 //!
 //! ```text
 //! F = Σᵢ αᵢ + Σᵢ Σⱼ (f − Σₖ αₖ pₖ)(Xᵢⱼ) / Σₖ nₖ pₖ(Xᵢⱼ)
@@ -20,56 +20,105 @@
 //! `wᵢ = αᵢ pᵢ / f + (nᵢ pᵢ / Σ nₖ pₖ)(1 − Σₖ αₖ pₖ / f)` sum to 1 but may be negative, so
 //! Veach's bound (theorem 9.2), which is for non-negative weights, says nothing about them.
 //!
+//! ## Light groups: a control variate per light
+//! The light technique's density is a mixture over lights, `p_L = Σₗ P(l | x) pₗ` (selection pmf
+//! times the density of the point on light l), and the basis of the control variate need not be
+//! the techniques' densities: any functions `g_G` with known integrals over the domain where
+//! `Σ nₖ pₖ > 0` keep `F = Σ_G α_G ∫g_G + Σᵢ Σⱼ (f − Σ_G α_G g_G)(Xᵢⱼ) / Σₖ nₖ pₖ(Xᵢⱼ)` unbiased,
+//! and the normal equations above, with `g` for p, give its least-variance α. veach splits
+//! p_L into [`LIGHT_GROUPS`] groups: `g_G = p_L · 1[the sample's light is in G]`, lights
+//! `0 … G − 2` one group each and the last group everything else (the other lights, and the
+//! light technique's "no light" draw); `∫ g_G = P_G(x)`, the probability that the selection
+//! falls in G, is evaluated at each shading point from the selection pmfs
+//! ([`crate::light_group_masses`]). The reason is the integrand: on the lecture's plates f is
+//! one light's cone times the BSDF lobe, which `α_L p_L` (all lights at once, in the ratio of
+//! their selection pmfs) cannot follow but `α_l P(l) p_l` per light can. One group
+//! ([`OptimalWeight::two_techniques`]) is the paper's form. The densities p_L of the techniques
+//! are sums of basis functions, so at the optimum the residual has zero mean under each
+//! technique and α = A⁻¹ b is still the least-variance choice.
+//!
 //! ## Per sample
-//! Each sample contributes `αₜ/nₜ + g − Σₖ αₖ rₖ` ([`OptimalWeight::contribution`]) with
-//! `rₖ = pₖ / Σⱼ nⱼ pⱼ` and `g = f / Σⱼ nⱼ pⱼ` (for a delta light's sample, an atom that only
-//! the light technique draws: `r_L = 1/n_L`, `r_B = 0`, `g = value / n_L`, so it contributes
-//! `value / n_L` whatever α is). The estimates of A and b are sums of `rᵢ rₖ` and `g rᵢ` over
-//! the samples ([`MisMoments`]): ∫ h ≈ Σᵢⱼ h(Xᵢⱼ) / Σₖ nₖ pₖ(Xᵢⱼ) is the balance estimator
-//! of ∫ h.
+//! A shading point's estimate is `Σ_G α_G P_G(x) + Σⱼ c(X_Lj) + Σⱼ c(X_Bj)`
+//! ([`MisWeight::constant_term`]) with, per sample ([`OptimalWeight::contribution_from`]),
+//! `c = g − α_G r_G − α_B r_B` for a light sample and `α_B/n_B + g − α_G r_G − α_B r_B` for a
+//! BSDF sample (its α carried by its own samples: Σⱼ α_B/n_B = α_B), where G is the group of
+//! the light whose density term the sample has, `r_G = g_G / s`, `r_B = p_B / s`,
+//! `g = f / s`, `s = Σⱼ nⱼ pⱼ`. An atom of the light technique — a delta light's sample, or a
+//! draw that chose light l and got no point from it, or chose no light — has `r_G = 1/n_L`,
+//! `r_B = 0`, `g = value/n_L`: it contributes `value/n_L − α_G/n_L`. The estimates of A and b are
+//! sums of `r r` and `g r` over the samples ([`MisMoments`]): ∫ h ≈ Σᵢⱼ h(Xᵢⱼ) / Σₖ nₖ pₖ(Xᵢⱼ)
+//! is the balance estimator of ∫ h. A shading point that cannot reflect toward the viewer, and
+//! a camera ray that hits nothing, have f = 0 over their whole domain: their estimate is 0
+//! exactly, and they add no moments.
 //!
 //! ## The domain, and the samples that are not dropped
 //! The techniques share one domain: the pairs (light, point on it) that the light technique
-//! draws, plus the surfaces (or the sky) that BSDF rays reach first, plus one "no sample"
-//! point per technique (the light technique drew nothing, the BSDF absorbed, the shading point
-//! cannot reflect toward the viewer). Densities are taken in that domain: a light sample that
-//! is occluded or below the geometric horizon has p_B = 0 there
+//! draws, plus the surfaces (or the sky) that BSDF rays reach first, plus the "no sample"
+//! atoms (the light technique drew nothing, the BSDF absorbed). Densities are taken in that
+//! domain: a light sample that is occluded or below the geometric horizon has p_B = 0 there
 //! ([`crate::LightTechniqueSample::shared_domain_densities`]), a BSDF ray that reaches no
-//! emitter has p_L = 0. Then every pᵢ integrates to 1 and the estimator is unbiased for any α.
-//! Samples with f = 0 still contribute `αₜ/nₜ − Σₖ αₖ rₖ`, which is 0 exactly when the other
-//! technique's density is 0 there (the "no sample" points, occluded light samples, rays that
-//! miss): those may be skipped, the others may not ([`crate::MisWeight::NEEDS_ZERO_SAMPLES`]).
-//! Skipping the f = 0 samples that do contribute biases F by `Σₖ αₖ (1 − ∫ pₖ)` over what is
-//! left; `crates/integrator/tests/optimal.rs` shows that.
+//! emitter has p_L = 0. Then every g_G integrates to P_G(x), p_B to 1, and the estimator is
+//! unbiased for any α. Samples with f = 0 still contribute (`−α_G r_G − α_B r_B`), except a BSDF
+//! sample where p_L = 0 (`α_B/n_B − α_B r_B = 0`), which may be skipped
+//! ([`crate::MisWeight::NEEDS_ZERO_SAMPLES`]). Skipping the others biases F by
+//! `Σₖ αₖ (∫ gₖ − ∫ₖₑₚₜ gₖ)`; `crates/integrator/tests/optimal.rs` shows that.
 //!
-//! ## α per pixel, from earlier samples only
+//! ## α per pixel, cross-fitted
 //! [`crate::render_optimal`] estimates A and b per pixel (the domain of a pixel is its footprint
-//! × directions; α is constant over it, so F stays unbiased) and solves α for pixel sample s
-//! from the moments of that pixel's samples before s ([`solve_alpha`]). The samples s is made of
-//! are independent of the earlier ones — the optimal renderer draws from the independent
-//! sampler — so α is independent of the sample it weights and each sample's estimate is
-//! unbiased given α (hence unconditionally). Under Owen-scrambled Sobol points the later points
-//! of a pixel depend on the earlier ones, and that argument fails: it is not offered.
+//! × directions; α is constant over it, so F stays unbiased). α must not depend on the samples
+//! it weights, or F is biased (a control variate whose coefficient is fitted to the same
+//! samples). The pixel's samples are split into [`crate::OPTIMAL_FOLDS`] folds by index; each
+//! fold is weighted by the α solved from the other folds' moments. The samples come from the
+//! independent sampler, so the folds are independent and each fold's estimate is unbiased given
+//! its α (hence unconditionally). Because every estimate is linear in α, the samples are
+//! rendered once at α = 0 and corrected by `Σₖ αₖ slopeₖ` once all are in
+//! ([`MisMoments::correction`]). Compared with solving α for sample s from the samples before
+//! s, no sample is weighted by an α of a handful of samples: on the lecture's plates the
+//! per-light α of 4 or 8 samples is so far off that it made the image 5.6× *worse* than
+//! balance, where the cross-fitted α is within 3 % of one from a 1024-spp pilot. Under
+//! Owen-scrambled Sobol points the folds would depend on one another, and the argument fails:
+//! it is not offered.
 
 use crate::technique::{Densities, PerTechnique, Technique};
 use crate::weight::{Balance, MisWeight};
 use glam::{DVec3, Vec3};
 use veach_lights::LightPdf;
 
-/// The ratios `r_L = p_L/s`, `r_B = p_B/s` and `g = f/s`, `s = n_L p_L + n_B p_B`, of one sample
-/// drawn by `t` with unweighted value `value` (f / p_t, or f / pmf for a delta light), in the
-/// shared domain. `None` if `s` is not positive and finite.
+/// The most light groups a control variate splits the light technique's density into: lights
+/// `0 … G − 2` one each, and the last group every other light and the "no light" draw.
+pub const LIGHT_GROUPS: usize = 4;
+/// Basis functions of the control variate: the light groups, then the BSDF technique's density.
+pub const BASIS: usize = LIGHT_GROUPS + 1;
+/// The BSDF technique's slot in the basis.
+const BSDF: usize = LIGHT_GROUPS;
+/// The light group of a sample whose light-technique density is light `emitter`'s term (the
+/// last group for `None`, the light technique's "no light" draw) among `groups` groups.
+#[inline]
+pub fn light_group(emitter: Option<u32>, groups: u32) -> usize {
+    let last = (groups.clamp(1, LIGHT_GROUPS as u32) - 1) as usize;
+    emitter.map_or(last, |l| (l as usize).min(last))
+}
+
+/// One sample in the basis: its light group, `r_G = g_G / s` (its light group's density over
+/// the mixture `s = n_L p_L + n_B p_B`), `r_B = p_B / s` and `g = f / s`, in the shared domain,
+/// for a sample drawn by `t` with unweighted value `value` (f / p_t, or f / pmf for an atom of
+/// the light technique: a delta light's sample, or a draw that returned no point, of value 0).
+/// `None` if `s` is not positive and finite.
 #[inline]
 fn ratios(
     t: Technique,
+    emitter: Option<u32>,
     value: Vec3,
     d: &Densities,
     n: &PerTechnique<f32>,
-) -> Option<(f32, f32, Vec3)> {
+    groups: u32,
+) -> Option<(usize, f32, f32, Vec3)> {
+    let group = light_group(emitter, groups);
     match d.light {
         LightPdf::Delta => {
-            // An atom of the light technique (the BSDF technique cannot draw it).
-            (t == Technique::Light && n.light > 0.0).then(|| (1.0 / n.light, 0.0, value / n.light))
+            // An atom of the light technique (the BSDF technique cannot draw it): g_G = s/n_L.
+            (t == Technique::Light && n.light > 0.0)
+                .then(|| (group, 1.0 / n.light, 0.0, value / n.light))
         }
         LightPdf::SolidAngle(p_l) => {
             let (p_l, p_b) = (p_l.value(), d.bsdf.value());
@@ -81,18 +130,51 @@ fn ratios(
                 Technique::Light => p_l,
                 Technique::Bsdf => p_b,
             };
-            Some((p_l / s, p_b / s, value * (p_t / s)))
+            Some((group, p_l / s, p_b / s, value * (p_t / s)))
         }
     }
 }
 
-/// The optimal-MIS weight of one pixel: the control-variate coefficients α (one per technique
-/// and colour channel). `α = 0` is the balance heuristic, bit for bit in its contributions up to
-/// rounding.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// The optimal-MIS weight of one pixel: the control-variate coefficients α, one per basis
+/// function and colour channel (module docs, "Light groups"). All α = 0 is the balance
+/// heuristic.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OptimalWeight {
-    /// α_L and α_B, per RGB channel.
-    pub alpha: PerTechnique<Vec3>,
+    /// α of light groups `0 … light_groups − 1` (the others unused), per RGB channel.
+    pub light: [Vec3; LIGHT_GROUPS],
+    /// α of the BSDF technique's density.
+    pub bsdf: Vec3,
+    /// How many light groups the light technique's density is split into, 1 ..=
+    /// [`LIGHT_GROUPS`]: 1 is the two-technique form of the paper (α_L p_L + α_B p_B).
+    pub light_groups: u32,
+}
+
+impl Default for OptimalWeight {
+    /// α = 0 with one light group (the two-technique form).
+    fn default() -> Self {
+        OptimalWeight::two_techniques(Vec3::ZERO, Vec3::ZERO)
+    }
+}
+
+impl OptimalWeight {
+    /// The two-technique form `α_L p_L + α_B p_B` (one light group).
+    pub const fn two_techniques(alpha_light: Vec3, alpha_bsdf: Vec3) -> Self {
+        let mut light = [Vec3::ZERO; LIGHT_GROUPS];
+        light[0] = alpha_light;
+        OptimalWeight {
+            light,
+            bsdf: alpha_bsdf,
+            light_groups: 1,
+        }
+    }
+
+    /// α = 0 with `groups` light groups (clamped to 1 ..= [`LIGHT_GROUPS`]).
+    pub fn with_light_groups(groups: u32) -> Self {
+        OptimalWeight {
+            light_groups: groups.clamp(1, LIGHT_GROUPS as u32),
+            ..OptimalWeight::default()
+        }
+    }
 }
 
 impl MisWeight for OptimalWeight {
@@ -105,7 +187,8 @@ impl MisWeight for OptimalWeight {
         Balance.weight(technique, densities, n)
     }
 
-    /// `αₜ/nₜ + g − α_L r_L − α_B r_B` (module docs); 0 for a sample of no density.
+    /// [`MisWeight::contribution_from`] of a sample whose light is not known (the last light
+    /// group's).
     #[inline]
     fn contribution(
         &self,
@@ -114,104 +197,251 @@ impl MisWeight for OptimalWeight {
         densities: &Densities,
         n: &PerTechnique<f32>,
     ) -> Vec3 {
-        let Some((r_l, r_b, g)) = ratios(technique, value, densities, n) else {
+        self.contribution_from(technique, None, value, densities, n)
+    }
+
+    #[inline]
+    fn light_groups(&self) -> u32 {
+        self.light_groups.clamp(1, LIGHT_GROUPS as u32)
+    }
+
+    /// `g − α_G r_G − α_B r_B`, plus `α_B / n_B` for a BSDF sample (module docs); 0 for a
+    /// sample of no density.
+    #[inline]
+    fn contribution_from(
+        &self,
+        technique: Technique,
+        emitter: Option<u32>,
+        value: Vec3,
+        densities: &Densities,
+        n: &PerTechnique<f32>,
+    ) -> Vec3 {
+        let Some((group, r_g, r_b, g)) =
+            ratios(technique, emitter, value, densities, n, self.light_groups)
+        else {
             return Vec3::ZERO;
         };
-        self.alpha[technique] / n[technique] + g - self.alpha.light * r_l - self.alpha.bsdf * r_b
+        let own = match technique {
+            Technique::Light => Vec3::ZERO,
+            Technique::Bsdf => self.bsdf / n.bsdf,
+        };
+        own + g - self.light[group] * r_g - self.bsdf * r_b
+    }
+
+    /// `Σ_G α_G P_G(x)`, P_G the probability that the light technique's draw falls in group G.
+    #[inline]
+    fn constant_term(&self, masses: &[f32; LIGHT_GROUPS], n: &PerTechnique<f32>) -> Vec3 {
+        if !(n.light > 0.0) {
+            return Vec3::ZERO;
+        }
+        let groups = self.light_groups() as usize;
+        (0..groups).map(|k| self.light[k] * masses[k]).sum()
     }
 }
 
 /// Sums, over technique samples, of the integrands of the optimal-MIS system `A α = b`
-/// (module docs): `a_ll = Σ r_L²`, `a_lb = Σ r_L r_B`, `a_bb = Σ r_B²`, `b_l = Σ g r_L`,
-/// `b_b = Σ g r_B`. One pixel sample's moments estimate A and b without bias; a pixel's sum over
-/// its samples, divided by their count, is the estimate that [`solve_alpha`] uses (the count
-/// cancels).
+/// (module docs), `A_ik = Σ rᵢ rₖ` and `bᵢ = Σ g rᵢ`, and of the estimates' slopes in α, over
+/// the basis (light groups `0 … LIGHT_GROUPS − 1`, then the BSDF density). One pixel sample's
+/// moments estimate A and b without bias; a pixel's sum over its samples, divided by their count, is the estimate that
+/// [`solve_alpha`] uses (the count cancels).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MisMoments {
-    /// Σ r_L².
-    pub a_ll: f64,
-    /// Σ r_L r_B.
-    pub a_lb: f64,
-    /// Σ r_B².
-    pub a_bb: f64,
-    /// Σ g r_L.
-    pub b_l: DVec3,
-    /// Σ g r_B.
-    pub b_b: DVec3,
+    /// `A_GG` of the light groups. A is an arrow matrix: a sample's light-group densities are
+    /// all 0 but its own group's, so `A_GH = 0` for groups G ≠ H.
+    pub a_group: [f64; LIGHT_GROUPS],
+    /// `A_GB`, light group G against the BSDF technique.
+    pub a_group_bsdf: [f64; LIGHT_GROUPS],
+    /// `A_BB`.
+    pub a_bsdf: f64,
+    /// b, per basis function and channel.
+    pub b: [DVec3; BASIS],
+    /// `Σ ∂c/∂α_k` of the light technique's share of the estimates (the constant terms and the
+    /// light samples): an estimate made with α = 0 becomes the estimate with α by adding
+    /// `Σₖ αₖ slope_light[k]` here (the contributions are linear in α, with slopes that do not
+    /// depend on the colour channel).
+    pub slope_light: [f64; BASIS],
+    /// `Σ ∂c/∂α_k` of the BSDF technique's share (its samples).
+    pub slope_bsdf: [f64; BASIS],
 }
 
 impl MisMoments {
-    /// Adds one sample drawn by `t` (value, shared-domain densities, counts `n`).
+    /// `A_ik` (either order; basis slots as in [`MisMoments::b`]: the light groups, then the
+    /// BSDF at [`LIGHT_GROUPS`]).
+    #[inline]
+    pub fn a(&self, i: usize, k: usize) -> f64 {
+        match (i.min(k), i.max(k)) {
+            (BSDF, BSDF) => self.a_bsdf,
+            (g, BSDF) => self.a_group_bsdf[g],
+            (g, h) if g == h => self.a_group[g],
+            _ => 0.0,
+        }
+    }
+
+    /// Adds one sample drawn by `t` (the light `emitter` whose density term p_L is, value,
+    /// shared-domain densities, counts `n`) with `groups` light groups.
     #[inline]
     pub fn add_sample(
         &mut self,
         t: Technique,
+        emitter: Option<u32>,
         value: Vec3,
         densities: &Densities,
         n: &PerTechnique<f32>,
+        groups: u32,
     ) {
-        if let Some((r_l, r_b, g)) = ratios(t, value, densities, n) {
-            let (r_l, r_b, g) = (r_l as f64, r_b as f64, g.as_dvec3());
-            self.a_ll += r_l * r_l;
-            self.a_lb += r_l * r_b;
-            self.a_bb += r_b * r_b;
-            self.b_l += g * r_l;
-            self.b_b += g * r_b;
+        if let Some((group, r_g, r_b, g)) = ratios(t, emitter, value, densities, n, groups) {
+            let (r_g, r_b, g) = (r_g as f64, r_b as f64, g.as_dvec3());
+            self.a_group[group] += r_g * r_g;
+            self.a_group_bsdf[group] += r_g * r_b;
+            self.a_bsdf += r_b * r_b;
+            self.b[group] += g * r_g;
+            self.b[BSDF] += g * r_b;
+            let slope = match t {
+                Technique::Light => &mut self.slope_light,
+                Technique::Bsdf => {
+                    self.slope_bsdf[BSDF] += 1.0 / n.bsdf as f64;
+                    &mut self.slope_bsdf
+                }
+            };
+            slope[group] -= r_g;
+            slope[BSDF] -= r_b;
         }
     }
 
-    /// Adds `count` samples of technique `t` that drew nothing (the technique's "no sample"
-    /// point: density only under `t`, f = 0): each adds `1/nₜ²` to `Aₜₜ`.
+    /// Adds a shading point's constant term `Σ_G α_G P_G(x)` to the slopes (`masses[G] =
+    /// P_G(x)`, [`MisWeight::constant_term`]).
     #[inline]
-    pub fn add_empty(&mut self, t: Technique, count: u32, n: &PerTechnique<f32>) {
-        if count == 0 || !(n[t] > 0.0) {
+    pub fn add_constant(
+        &mut self,
+        masses: &[f32; LIGHT_GROUPS],
+        groups: u32,
+        n: &PerTechnique<f32>,
+    ) {
+        if !(n.light > 0.0) {
             return;
         }
-        let r = 1.0 / n[t] as f64;
-        match t {
-            Technique::Light => self.a_ll += count as f64 * r * r,
-            Technique::Bsdf => self.a_bb += count as f64 * r * r,
+        let groups = groups.clamp(1, LIGHT_GROUPS as u32) as usize;
+        for (s, m) in self.slope_light.iter_mut().zip(masses).take(groups) {
+            *s += *m as f64;
         }
+    }
+
+    /// What the samples these are the moments of gain, per technique share (light, BSDF), when
+    /// their α = 0 estimates are made with `w`: `Σₖ αₖ slopeₖ`.
+    #[inline]
+    pub fn correction(&self, w: &OptimalWeight) -> [Vec3; 2] {
+        let mut alpha = [DVec3::ZERO; BASIS];
+        for (a, l) in alpha
+            .iter_mut()
+            .zip(&w.light)
+            .take(w.light_groups() as usize)
+        {
+            *a = l.as_dvec3();
+        }
+        alpha[BSDF] = w.bsdf.as_dvec3();
+        let apply = |slope: &[f64; BASIS]| {
+            alpha
+                .iter()
+                .zip(slope)
+                .map(|(a, s)| *a * *s)
+                .sum::<DVec3>()
+                .as_vec3()
+        };
+        [apply(&self.slope_light), apply(&self.slope_bsdf)]
+    }
+
+    /// Adds `count` BSDF samples that drew no direction (the technique's "no sample" point:
+    /// density only under the BSDF technique, f = 0): each adds `1/n_B²` to `A_BB`.
+    #[inline]
+    pub fn add_empty_bsdf(&mut self, count: u32, n: &PerTechnique<f32>) {
+        if count == 0 || !(n.bsdf > 0.0) {
+            return;
+        }
+        let r = 1.0 / n.bsdf as f64;
+        self.a_bsdf += count as f64 * r * r;
     }
 
     /// Element-wise sum.
     #[inline]
     pub fn merge(&mut self, o: &MisMoments) {
-        self.a_ll += o.a_ll;
-        self.a_lb += o.a_lb;
-        self.a_bb += o.a_bb;
-        self.b_l += o.b_l;
-        self.b_b += o.b_b;
+        for (a, b) in self.a_group.iter_mut().zip(&o.a_group) {
+            *a += b;
+        }
+        for (a, b) in self.a_group_bsdf.iter_mut().zip(&o.a_group_bsdf) {
+            *a += b;
+        }
+        self.a_bsdf += o.a_bsdf;
+        for (a, b) in self.b.iter_mut().zip(&o.b) {
+            *a += *b;
+        }
+        for (a, b) in self.slope_light.iter_mut().zip(&o.slope_light) {
+            *a += b;
+        }
+        for (a, b) in self.slope_bsdf.iter_mut().zip(&o.slope_bsdf) {
+            *a += b;
+        }
     }
 }
 
-/// Relative ridge added to A's diagonal before solving: A is singular where the two techniques'
-/// densities are proportional over the whole pixel (then only α_L + α_B is determined, and the
-/// ridge picks the smallest such α). Any α keeps F unbiased.
+/// Relative ridge added to A's diagonal before solving: A is singular where two basis
+/// functions are proportional over the whole pixel, or where one is never non-zero (a light
+/// group with no light, a technique with no samples); the ridge then picks the smallest α
+/// (0 for an unused basis function). Any α keeps F unbiased.
 pub const ALPHA_RIDGE: f64 = 1e-6;
 
-/// α = A⁻¹ b from summed moments (2 × 2, one right-hand side per channel), with the ridge
-/// [`ALPHA_RIDGE`] · trace(A); α = 0 (balance) when A has no positive diagonal or the solution
-/// is not finite.
-pub fn solve_alpha(m: &MisMoments) -> OptimalWeight {
-    let trace = m.a_ll + m.a_bb;
+/// α = A⁻¹ b from summed moments (Cholesky of the `BASIS × BASIS` system with the ridge
+/// [`ALPHA_RIDGE`] · trace(A), one right-hand side per channel), for `groups` light groups;
+/// α = 0 (balance) when A has no positive diagonal or the solution is not finite.
+pub fn solve_alpha(m: &MisMoments, groups: u32) -> OptimalWeight {
+    let zero = OptimalWeight::with_light_groups(groups);
+    let trace: f64 = (0..BASIS).map(|i| m.a(i, i)).sum();
     if !(trace > 0.0 && trace.is_finite()) {
-        return OptimalWeight::default();
+        return zero;
     }
     let eps = ALPHA_RIDGE * trace;
-    let (a, c, d) = (m.a_ll + eps, m.a_lb, m.a_bb + eps);
-    let det = a * d - c * c;
-    if !(det > 0.0 && det.is_finite()) {
-        return OptimalWeight::default();
+    // Cholesky A + εI = L Lᵀ.
+    let mut l = [[0.0f64; BASIS]; BASIS];
+    for i in 0..BASIS {
+        for k in 0..=i {
+            let mut v = m.a(i, k) + if i == k { eps } else { 0.0 };
+            v -= (0..k).map(|j| l[i][j] * l[k][j]).sum::<f64>();
+            if i == k {
+                if !(v > 0.0 && v.is_finite()) {
+                    return zero;
+                }
+                l[i][i] = v.sqrt();
+            } else {
+                l[i][k] = v / l[k][k];
+            }
+        }
     }
-    let alpha_l = (m.b_l * d - m.b_b * c) / det;
-    let alpha_b = (m.b_b * a - m.b_l * c) / det;
-    if !(alpha_l.is_finite() && alpha_b.is_finite()) {
-        return OptimalWeight::default();
+    // L y = b, then Lᵀ α = y.
+    let mut y = [DVec3::ZERO; BASIS];
+    for i in 0..BASIS {
+        let mut v = m.b[i];
+        for j in 0..i {
+            v -= y[j] * l[i][j];
+        }
+        y[i] = v / l[i][i];
     }
-    OptimalWeight {
-        alpha: PerTechnique::new(alpha_l.as_vec3(), alpha_b.as_vec3()),
+    let mut alpha = [DVec3::ZERO; BASIS];
+    for i in (0..BASIS).rev() {
+        let mut v = y[i];
+        for j in i + 1..BASIS {
+            v -= alpha[j] * l[j][i];
+        }
+        alpha[i] = v / l[i][i];
     }
+    if !alpha.iter().all(|a| a.is_finite()) {
+        return zero;
+    }
+    let mut w = zero;
+    let groups = w.light_groups() as usize;
+    for (l, a) in w.light.iter_mut().zip(&alpha).take(groups) {
+        *l = a.as_vec3();
+    }
+    w.bsdf = alpha[BSDF].as_vec3();
+    w
 }
 
 #[cfg(test)]
@@ -232,54 +462,116 @@ mod tests {
         let d = dens(0.7, 0.2);
         let v = Vec3::new(1.0, 2.0, 3.0);
         for t in Technique::ALL {
-            let c = OptimalWeight::default().contribution(t, v, &d, &n);
-            let b = Balance.contribution(t, v, &d, &n);
-            assert!(
-                (c - b).abs().max_element() < 1e-6 * b.abs().max_element(),
-                "{c} {b}"
-            );
+            for groups in 1..=LIGHT_GROUPS as u32 {
+                let w = OptimalWeight::with_light_groups(groups);
+                let c = w.contribution_from(t, Some(1), v, &d, &n);
+                let b = Balance.contribution(t, v, &d, &n);
+                assert!(
+                    (c - b).abs().max_element() < 1e-6 * b.abs().max_element(),
+                    "{c} {b}"
+                );
+            }
         }
     }
 
     #[test]
-    fn samples_that_only_their_own_technique_draws_contribute_their_value_share() {
-        // p_other = 0: the α terms cancel, so such an f = 0 sample may be skipped.
-        let n = PerTechnique::new(1.0, 2.0);
-        let w = OptimalWeight {
-            alpha: PerTechnique::new(Vec3::splat(0.3), Vec3::splat(-0.8)),
-        };
-        let c = w.contribution(Technique::Light, Vec3::ZERO, &dens(0.5, 0.0), &n);
-        assert!(c.abs().max_element() < 1e-7, "{c}");
-        let c = w.contribution(Technique::Bsdf, Vec3::ZERO, &dens(0.0, 0.5), &n);
-        assert!(c.abs().max_element() < 1e-7, "{c}");
-        // With both densities positive it does contribute.
-        let c = w.contribution(Technique::Light, Vec3::ZERO, &dens(0.5, 0.5), &n);
-        assert!(c.abs().max_element() > 0.01, "{c}");
-        // A delta light's sample: value / n_L whatever α.
-        let d = Densities {
+    fn light_groups_take_lights_in_order_and_the_rest_last() {
+        assert_eq!(light_group(Some(0), 1), 0);
+        assert_eq!(light_group(Some(7), 1), 0);
+        assert_eq!(light_group(None, 1), 0);
+        assert_eq!(light_group(Some(2), 4), 2);
+        assert_eq!(light_group(Some(3), 4), 3);
+        assert_eq!(light_group(Some(9), 4), 3);
+        assert_eq!(light_group(None, 4), 3);
+        // Out-of-range counts are clamped, never an out-of-bounds slot.
+        assert_eq!(light_group(Some(9), 0), 0);
+        assert_eq!(light_group(Some(9), 99), LIGHT_GROUPS - 1);
+    }
+
+    #[test]
+    fn a_sample_is_weighted_by_its_own_light_group_only() {
+        let n = PerTechnique::new(1.0, 1.0);
+        let mut w = OptimalWeight::with_light_groups(3);
+        w.light = [
+            Vec3::splat(1.0),
+            Vec3::splat(2.0),
+            Vec3::splat(4.0),
+            Vec3::ZERO,
+        ];
+        let d = dens(0.5, 0.5);
+        // s = 1, r_G = r_B = 0.5, g = value · 0.5.
+        let v = Vec3::splat(2.0);
+        for (light, alpha) in [
+            (Some(0), 1.0),
+            (Some(1), 2.0),
+            (Some(2), 4.0),
+            (Some(5), 4.0),
+        ] {
+            let c = w.contribution_from(Technique::Light, light, v, &d, &n);
+            assert!(
+                (c - Vec3::splat(1.0 - 0.5 * alpha)).abs().max_element() < 1e-6,
+                "{c}"
+            );
+        }
+        // Σ_G α_G P_G over the groups in use only.
+        let masses = [0.25, 0.5, 0.125, 0.125];
+        let c = w.constant_term(&masses, &n);
+        assert!((c - Vec3::splat(0.25 + 1.0 + 0.5)).abs().max_element() < 1e-6);
+        assert_eq!(
+            w.constant_term(&masses, &PerTechnique::new(0.0, 1.0)),
+            Vec3::ZERO
+        );
+    }
+
+    #[test]
+    fn atoms_of_the_light_technique_carry_minus_their_groups_alpha() {
+        let n = PerTechnique::new(2.0, 1.0);
+        let mut w = OptimalWeight::with_light_groups(2);
+        w.light = [Vec3::splat(0.3), Vec3::splat(-0.8), Vec3::ZERO, Vec3::ZERO];
+        w.bsdf = Vec3::splat(5.0);
+        let atom = Densities {
             light: LightPdf::Delta,
             bsdf: PdfSolidAngle(0.0),
         };
-        let c = w.contribution(Technique::Light, Vec3::splat(4.0), &d, &n);
-        assert!((c - Vec3::splat(4.0)).abs().max_element() < 1e-6, "{c}");
+        let c = w.contribution_from(Technique::Light, Some(0), Vec3::ZERO, &atom, &n);
+        assert!((c - Vec3::splat(-0.15)).abs().max_element() < 1e-7, "{c}");
+        let c = w.contribution_from(Technique::Light, None, Vec3::ZERO, &atom, &n);
+        assert!((c - Vec3::splat(0.4)).abs().max_element() < 1e-7, "{c}");
+        // A delta light's sample: value / n_L − α_G / n_L.
+        let c = w.contribution_from(Technique::Light, Some(0), Vec3::splat(4.0), &atom, &n);
+        assert!(
+            (c - Vec3::splat(2.0 - 0.15)).abs().max_element() < 1e-6,
+            "{c}"
+        );
+        // A BSDF sample where p_L = 0: α_B/n_B − α_B r_B = 0.
+        let c = w.contribution_from(Technique::Bsdf, None, Vec3::ZERO, &dens(0.0, 0.5), &n);
+        assert!(c.abs().max_element() < 1e-6, "{c}");
     }
 
     #[test]
     fn solve_alpha_inverts_a_known_system() {
-        // A = [[2, 1], [1, 3]], b = A (0.5, -1) = (0, -2.5).
-        let m = MisMoments {
-            a_ll: 2.0,
-            a_lb: 1.0,
-            a_bb: 3.0,
-            b_l: DVec3::splat(0.0),
-            b_b: DVec3::splat(-2.5),
-        };
-        let w = solve_alpha(&m);
-        assert!((w.alpha.light - Vec3::splat(0.5)).abs().max_element() < 1e-5);
-        assert!((w.alpha.bsdf - Vec3::splat(-1.0)).abs().max_element() < 1e-5);
+        // Groups 0 and 1 and the BSDF: A = [[2, 0, 1], [0, 4, 0], [1, 0, 3]],
+        // b = A (0.5, 0.25, -1) = (0, 1, -2.5).
+        let mut m = MisMoments::default();
+        m.a_group[0] = 2.0;
+        m.a_group_bsdf[0] = 1.0;
+        m.a_group[1] = 4.0;
+        m.a_bsdf = 3.0;
         assert_eq!(
-            solve_alpha(&MisMoments::default()),
-            OptimalWeight::default()
+            (m.a(0, BSDF), m.a(BSDF, 0), m.a(0, 1), m.a(1, 1)),
+            (1.0, 1.0, 0.0, 4.0)
+        );
+        m.b[1] = DVec3::splat(1.0);
+        m.b[BSDF] = DVec3::splat(-2.5);
+        let w = solve_alpha(&m, 2);
+        assert!((w.light[0] - Vec3::splat(0.5)).abs().max_element() < 1e-5);
+        assert!((w.light[1] - Vec3::splat(0.25)).abs().max_element() < 1e-5);
+        assert!((w.bsdf - Vec3::splat(-1.0)).abs().max_element() < 1e-5);
+        assert_eq!(w.light_groups, 2);
+        assert_eq!(w.light[2], Vec3::ZERO);
+        assert_eq!(
+            solve_alpha(&MisMoments::default(), 4),
+            OptimalWeight::with_light_groups(4)
         );
     }
 }

@@ -3,11 +3,10 @@
 use crate::camera::PinholeCamera;
 use crate::estimator::{DirectEstimate, DirectLighting, OneSampleMis};
 use crate::film::{Film, FilmLayers, FilmSample};
-use crate::optimal::{MisMoments, OptimalWeight, solve_alpha};
+use crate::optimal::{LIGHT_GROUPS, MisMoments, OptimalWeight, solve_alpha};
 use crate::path::{PathTracer, RussianRoulette};
 use crate::scene::{DirectScene, SurfaceHit};
 use crate::shading::ShadingContext;
-use crate::technique::Technique;
 use crate::weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -376,6 +375,18 @@ fn render_tiles<T: Default + Clone + Send>(
     progress: &(dyn Fn(Progress) + Sync),
     sample: impl Fn(&RenderSettings, &mut T, u32, u32, u32) -> FilmSample + Sync,
 ) -> Film {
+    render_tiles_then(settings, cancel, progress, sample, |_| {})
+}
+
+/// [`render_tiles`], then `finish` with every tile (its film and its pixels' states) once the
+/// last pass is done, before the tiles become one film.
+fn render_tiles_then<T: Default + Clone + Send>(
+    settings: &RenderSettings,
+    cancel: Option<&AtomicBool>,
+    progress: &(dyn Fn(Progress) + Sync),
+    sample: impl Fn(&RenderSettings, &mut T, u32, u32, u32) -> FilmSample + Sync,
+    finish: impl FnOnce(&mut [Tile<T>]),
+) -> Film {
     let start = Instant::now();
     let (w, h) = (settings.width.max(1), settings.height.max(1));
     let settings = RenderSettings {
@@ -435,6 +446,7 @@ fn render_tiles<T: Default + Clone + Send>(
             break;
         }
     }
+    finish(&mut tiles);
     let mut film = Film::new(w, h, range.start, settings.layers);
     for tile in &tiles {
         film.blit(&tile.film, tile.x0, tile.y0);
@@ -502,7 +514,7 @@ impl Strategy {
         } = self
         {
             return f.run(&DirectLighting {
-                weight: OptimalWeight::default(),
+                weight: OptimalWeight::with_light_groups(LIGHT_GROUPS as u32),
                 light_samples,
                 bsdf_samples,
             });
@@ -538,7 +550,7 @@ pub fn render_strategy<S: DirectScene>(
     } = strategy
     {
         let estimator = DirectLighting {
-            weight: OptimalWeight::default(),
+            weight: OptimalWeight::with_light_groups(LIGHT_GROUPS as u32),
             light_samples,
             bsdf_samples,
         };
@@ -587,7 +599,7 @@ pub fn replay_strategy<S: DirectScene>(
     } = strategy
     {
         let estimator = DirectLighting {
-            weight: OptimalWeight::default(),
+            weight: OptimalWeight::with_light_groups(LIGHT_GROUPS as u32),
             light_samples,
             bsdf_samples,
         };
@@ -595,15 +607,25 @@ pub fn replay_strategy<S: DirectScene>(
             sampler: SamplerKind::Independent,
             ..*settings
         };
-        // α of sample s comes from the pixel's samples before it: recompute them.
-        let mut moments = MisMoments::default();
+        // The α of sample s is cross-fitted from the pixel's samples of the other folds.
         let first = settings.part.samples(settings.spp).start;
-        for s in first..sample {
-            let e = optimal_estimator(&estimator, &moments, s - first);
-            let r = pixel_sample::<IndependentSampler, _, _>(scene, camera, &e, &settings, x, y, s);
-            add_replay_moments(&mut moments, &r, &estimator);
+        let range = settings.part.samples(settings.spp);
+        let groups = estimator.weight.light_groups;
+        let mut folds = vec![MisMoments::default(); OPTIMAL_FOLDS as usize];
+        for s in range {
+            let r = pixel_sample::<IndependentSampler, _, _>(
+                scene, camera, &estimator, &settings, x, y, s,
+            );
+            if r.film_sample().accepted() {
+                add_replay_moments(&mut folds[((s - first) % OPTIMAL_FOLDS) as usize], &r);
+            }
         }
-        let e = optimal_estimator(&estimator, &moments, sample.saturating_sub(first));
+        let fold = (sample.saturating_sub(first) % OPTIMAL_FOLDS) as usize;
+        let weight = cross_fitted_alpha(&folds, fold, groups);
+        let e = DirectLighting {
+            weight,
+            ..estimator
+        };
         return pixel_sample::<IndependentSampler, _, _>(
             scene, camera, &e, &settings, x, y, sample,
         );
@@ -629,12 +651,12 @@ pub fn replay_strategy<S: DirectScene>(
     })
 }
 
-/// Pixel samples before this index use α = 0 (balance): the moments of fewer samples are too
-/// noisy for α to help (any α is unbiased; this only avoids wasted variance).
-pub const OPTIMAL_FIRST_ALPHA_SAMPLE: u32 = 4;
+/// The folds of [`render_optimal`]'s cross-fitting: pixel sample s belongs to fold
+/// `(s − first) mod OPTIMAL_FOLDS`, and its α is solved from the other folds' samples.
+pub const OPTIMAL_FOLDS: u32 = 4;
 
 /// Per-pixel α: fixed (e.g. from a converged pilot, the "oracle" α) or, with `None` in
-/// [`render_optimal`], from each pixel's earlier samples.
+/// [`render_optimal`], cross-fitted from the pixel's own samples.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AlphaMap {
     /// Width of the image in pixels.
@@ -643,49 +665,39 @@ pub struct AlphaMap {
     pub weights: Vec<OptimalWeight>,
 }
 
-/// The estimator for pixel sample `s` given the pixel's moments of its earlier samples.
+/// Adds one pixel sample's moments (a camera ray that hit nothing has none: its estimate is
+/// exactly 0, whatever α).
 #[inline]
-fn optimal_estimator(
-    base: &DirectLighting<OptimalWeight>,
-    moments: &MisMoments,
-    s: u32,
-) -> DirectLighting<OptimalWeight> {
-    DirectLighting {
-        weight: if s >= OPTIMAL_FIRST_ALPHA_SAMPLE {
-            solve_alpha(moments)
-        } else {
-            OptimalWeight::default()
-        },
-        ..*base
-    }
-}
-
-/// Adds one pixel sample's moments; a camera ray that hit nothing drew no technique sample,
-/// which counts as every technique's "no sample" point.
-#[inline]
-fn add_replay_moments(
-    moments: &mut MisMoments,
-    r: &SampleReplay,
-    e: &DirectLighting<OptimalWeight>,
-) {
+fn add_replay_moments(moments: &mut MisMoments, r: &SampleReplay) {
     if r.hit.is_some() {
         moments.merge(&r.direct.moments);
-    } else {
-        let n = crate::technique::PerTechnique::new(e.light_samples as f32, e.bsdf_samples as f32);
-        moments.add_empty(Technique::Light, e.light_samples, &n);
-        moments.add_empty(Technique::Bsdf, e.bsdf_samples, &n);
     }
 }
 
-/// Renders with optimal MIS weights ([`OptimalWeight`]; Kondapaneni et al. 2019). With
-/// `alpha = None`, pixel sample s of a pixel uses α solved from the moments of the pixel's
-/// samples before s ([`solve_alpha`]; α = 0 before [`OPTIMAL_FIRST_ALPHA_SAMPLE`]); with a map,
-/// every sample of a pixel uses the map's α. Samples come from the independent sampler
-/// (`settings.sampler` is ignored), so α never depends on the points it weights and the
-/// estimate is unbiased. The image is a pure function of the settings as for [`render`] (each
-/// pixel's samples are taken in order, whatever the pass size or thread count), except that a
-/// split into parts ([`RenderSettings::part`]) estimates α within each part, so merged parts
-/// are unbiased but not bitwise the whole render.
+/// The α of fold `fold` from the moments of the other folds.
+fn cross_fitted_alpha(folds: &[MisMoments], fold: usize, groups: u32) -> OptimalWeight {
+    let mut others = MisMoments::default();
+    for (k, m) in folds.iter().enumerate() {
+        if k != fold {
+            others.merge(m);
+        }
+    }
+    solve_alpha(&others, groups)
+}
+
+/// Renders with optimal MIS weights ([`OptimalWeight`]; Kondapaneni et al. 2019). With a map,
+/// every sample of a pixel uses the map's α. With `alpha = None`, α is *cross-fitted* from the
+/// pixel's own samples: they are split into [`OPTIMAL_FOLDS`] folds by index, every sample is
+/// rendered at α = 0 (the balance heuristic) while its moments and the slopes of its estimate in
+/// α are summed per fold, and once all samples are in, fold i's estimates become those with the
+/// α solved ([`solve_alpha`]) from the other folds' moments — exactly, since every estimate is
+/// linear in α ([`MisMoments::correction`]). A fold's α is independent of the samples it weights
+/// (the samples come from the independent sampler, `settings.sampler` is ignored), so each
+/// fold's estimate is unbiased given its α and the image is unbiased; every sample is weighted
+/// by an α estimated from half the pixel's samples, none by an α of its first few. The image is
+/// a pure function of the settings as for [`render`], except that a split into parts
+/// ([`RenderSettings::part`]) fits α within each part. The variance layer is that of the α = 0
+/// estimates.
 pub fn render_optimal<S: DirectScene>(
     scene: &S,
     camera: &PinholeCamera,
@@ -699,26 +711,56 @@ pub fn render_optimal<S: DirectScene>(
         sampler: SamplerKind::Independent,
         ..*settings
     };
+    let groups = estimator.weight.light_groups;
+    let zero = DirectLighting {
+        weight: OptimalWeight::with_light_groups(groups),
+        ..*estimator
+    };
+    if let Some(map) = alpha {
+        return render_tiles(
+            &settings,
+            cancel,
+            progress,
+            |settings, _: &mut (), x, y, s| {
+                let weight = map
+                    .weights
+                    .get(y as usize * map.width as usize + x as usize)
+                    .copied()
+                    .unwrap_or(zero.weight);
+                let e = DirectLighting { weight, ..zero };
+                pixel_sample::<IndependentSampler, _, _>(scene, camera, &e, settings, x, y, s)
+                    .film_sample()
+            },
+        );
+    }
     let first = settings.part.samples(settings.spp).start;
-    render_tiles(
+    let folds = OPTIMAL_FOLDS as usize;
+    render_tiles_then(
         &settings,
         cancel,
         progress,
-        |settings, moments: &mut MisMoments, x, y, s| {
-            let e = match alpha {
-                Some(map) => DirectLighting {
-                    weight: map
-                        .weights
-                        .get(y as usize * map.width as usize + x as usize)
-                        .copied()
-                        .unwrap_or_default(),
-                    ..*estimator
-                },
-                None => optimal_estimator(estimator, moments, s - first),
-            };
-            let r = pixel_sample::<IndependentSampler, _, _>(scene, camera, &e, settings, x, y, s);
-            add_replay_moments(moments, &r, estimator);
-            r.film_sample()
+        |settings, pixel: &mut Vec<MisMoments>, x, y, s| {
+            let r =
+                pixel_sample::<IndependentSampler, _, _>(scene, camera, &zero, settings, x, y, s);
+            let out = r.film_sample();
+            if out.accepted() {
+                pixel.resize(folds, MisMoments::default());
+                add_replay_moments(&mut pixel[((s - first) % OPTIMAL_FOLDS) as usize], &r);
+            }
+            out
+        },
+        |tiles| {
+            tiles.par_iter_mut().for_each(|t| {
+                for (index, pixel) in t.state.iter().enumerate() {
+                    let mut shares = [Vec3::ZERO; 2];
+                    for (fold, m) in pixel.iter().enumerate() {
+                        let [l, b] = m.correction(&cross_fitted_alpha(pixel, fold, groups));
+                        shares[0] += l;
+                        shares[1] += b;
+                    }
+                    t.film.add_to_sums(index, shares[0] + shares[1], shares);
+                }
+            });
         },
     )
 }
@@ -740,8 +782,9 @@ pub fn estimate_alpha<S: DirectScene>(
         sampler: SamplerKind::Independent,
         ..*settings
     };
+    let groups = estimator.weight.light_groups;
     let base = DirectLighting {
-        weight: OptimalWeight::default(),
+        weight: OptimalWeight::with_light_groups(groups),
         ..*estimator
     };
     let weights = (0..w * h)
@@ -753,9 +796,9 @@ pub fn estimate_alpha<S: DirectScene>(
                 let r = pixel_sample::<IndependentSampler, _, _>(
                     scene, camera, &base, &settings, x, y, s,
                 );
-                add_replay_moments(&mut m, &r, &base);
+                add_replay_moments(&mut m, &r);
             }
-            solve_alpha(&m)
+            solve_alpha(&m, groups)
         })
         .collect();
     AlphaMap { width: w, weights }

@@ -8,6 +8,7 @@
 //! [`PdfSolidAngle`]. The MIS weight receives exactly those ([`Densities`]), so a density in the
 //! wrong measure does not compile anywhere between the light and the weight.
 
+use crate::optimal::{LIGHT_GROUPS, light_group};
 use crate::scene::{DirectScene, SurfaceHit};
 use crate::shading::ShadingContext;
 use glam::Vec3;
@@ -151,6 +152,9 @@ pub struct BsdfTechniqueSample {
     /// What the ray hit (`None`: it escaped, or it was not traced because `wi` lies below the
     /// geometric horizon). A path tracer continues from here.
     pub hit: Option<SurfaceHit>,
+    /// The light whose emission the ray reaches (the environment's index if it escapes to
+    /// one), of which p_L is the term `P(l) pₗ`; `None` where p_L is 0.
+    pub emitter: Option<u32>,
 }
 
 /// Draws the `j`-th of `n` light-technique samples at `sc`: a light from the scene's light
@@ -172,15 +176,30 @@ pub fn light_technique_sample<S: DirectScene, R: Sampler>(
     j: u32,
     n: u32,
 ) -> Option<LightTechniqueSample> {
+    light_technique_draw(scene, sc, sampler, j, n).ok()
+}
+
+/// [`light_technique_sample`], saying of a draw that gave no sample which light it chose:
+/// `Err(None)` when no light was chosen, `Err(Some(l))` when light l was chosen but could not
+/// be sampled from `sc`. Those are the light technique's atoms, which a control variate over
+/// light groups assigns to the group of the light chosen ([`crate::optimal`]).
+#[inline]
+pub fn light_technique_draw<S: DirectScene, R: Sampler>(
+    scene: &S,
+    sc: &ShadingContext,
+    sampler: &mut R,
+    j: u32,
+    n: u32,
+) -> Result<LightTechniqueSample, Option<u32>> {
     let u_select = sampler.sample_1d(Draw::new(dims::LIGHT_SELECT, j, n));
     let sp = sc.shading_point();
-    let (index, pmf) =
-        scene
-            .light_sampler()
-            .sample_at_lobe(&sp, selection_lobe(scene, sc).as_ref(), u_select)?;
+    let (index, pmf) = scene
+        .light_sampler()
+        .sample_at_lobe(&sp, selection_lobe(scene, sc).as_ref(), u_select)
+        .ok_or(None)?;
     let u = sampler.sample_2d(Draw::new(dims::LIGHT_POINT, j, n));
     let light = &scene.lights()[index];
-    let ls = light.sample_li(&sp, u)?;
+    let ls = light.sample_li(&sp, u).ok_or(Some(index as u32))?;
     let (f_cos, wi_local) = sc.f_cos(ls.wi);
     let p_b = sc.bsdf.pdf(sc.wo_local(), wi_local);
     let light_pdf = match ls.pdf {
@@ -202,7 +221,7 @@ pub fn light_technique_sample<S: DirectScene, R: Sampler>(
     let contributes = f_cos != Vec3::ZERO && ls.li != Vec3::ZERO;
     let bsdf_could_reach = ls.wi.dot(sc.ng) > 0.0 && p_b.value() > 0.0;
     if !(contributes || bsdf_could_reach) {
-        return Some(out);
+        return Ok(out);
     }
     let occluded = if ls.distance.is_finite() {
         let ng_light = (ls.n != Vec3::ZERO).then_some(ls.n);
@@ -218,7 +237,7 @@ pub fn light_technique_sample<S: DirectScene, R: Sampler>(
             LightPdf::SolidAngle(p_l) => f_cos * ls.li / p_l.value(),
         };
     }
-    Some(out)
+    Ok(out)
 }
 
 /// The receiver's glossy lobe where the light selection uses it (`bvh-bsdf`), else `None`
@@ -231,6 +250,35 @@ fn selection_lobe<S: DirectScene>(scene: &S, sc: &ShadingContext) -> Option<Glos
     } else {
         None
     }
+}
+
+/// `P_G(x)` for the light groups of a control variate ([`crate::optimal::light_group`]): the
+/// probability that the light technique's draw at `sc` chooses a light of group G, for
+/// `groups` groups; the last group takes what the others leave (its lights and the "no light"
+/// draw), so the masses sum to 1. Groups `0 … groups − 2` are lights `0 … groups − 2`, whose
+/// selection pmfs at `sc` this evaluates.
+#[inline]
+pub fn light_group_masses<S: DirectScene>(
+    scene: &S,
+    sc: &ShadingContext,
+    groups: u32,
+) -> [f32; LIGHT_GROUPS] {
+    let mut masses = [0.0; LIGHT_GROUPS];
+    let last = light_group(None, groups);
+    let count = scene.lights().len();
+    let sp = sc.shading_point();
+    let lobe = if last > 0 {
+        selection_lobe(scene, sc)
+    } else {
+        None
+    };
+    let mut rest = 1.0;
+    for (l, m) in masses.iter_mut().enumerate().take(last.min(count)) {
+        *m = scene.light_sampler().pmf_at_lobe(&sp, lobe.as_ref(), l);
+        rest -= *m;
+    }
+    masses[last] = rest;
+    masses
 }
 
 /// The radiance that a ray from `sc` toward `wi` receives from an emitter it hits first (or
@@ -306,6 +354,7 @@ pub fn bsdf_technique_sample<S: DirectScene, R: Sampler>(
             bsdf: bs.pdf,
         },
         hit: None,
+        emitter: None,
     };
     if wi.dot(sc.ng) <= 0.0 {
         out.weight = Vec3::ZERO;
@@ -314,6 +363,12 @@ pub fn bsdf_technique_sample<S: DirectScene, R: Sampler>(
     let (le, p_l, hit) = emitter_along(scene, sc, wi);
     out.hit = hit;
     out.densities.light = LightPdf::SolidAngle(p_l);
+    if p_l.value() > 0.0 {
+        out.emitter = match hit {
+            Some(h) => h.light,
+            None => scene.environment(),
+        };
+    }
     if le != Vec3::ZERO {
         out.value = bs.weight * le;
     }

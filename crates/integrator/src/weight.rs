@@ -20,6 +20,7 @@
 //! estimated from earlier passes) builds one value per pixel, and a path tracer asks the same
 //! value at every vertex with that vertex's densities and counts.
 
+use crate::optimal::LIGHT_GROUPS;
 use crate::technique::{Densities, PerTechnique, Technique};
 use glam::Vec3;
 #[cfg(doc)]
@@ -55,6 +56,40 @@ pub trait MisWeight: Copy + Send + Sync {
         n: &PerTechnique<f32>,
     ) -> Vec3 {
         value * (self.weight(technique, densities, n) / n[technique])
+    }
+
+    /// How many light groups a control variate splits the light technique's density into
+    /// (optimal MIS, [`crate::OptimalWeight`]); 0 for the weights of Veach's family, which have
+    /// no control variate.
+    #[inline]
+    fn light_groups(&self) -> u32 {
+        0
+    }
+
+    /// [`MisWeight::contribution`] of a sample whose light-technique density p_L is light
+    /// `emitter`'s term of the mixture `Σₗ P(l) pₗ` (`None`: no light's, or the light technique's
+    /// "no light" draw). Only a control variate over light groups needs the light.
+    #[inline]
+    fn contribution_from(
+        &self,
+        technique: Technique,
+        emitter: Option<u32>,
+        value: Vec3,
+        densities: &Densities,
+        n: &PerTechnique<f32>,
+    ) -> Vec3 {
+        let _ = emitter;
+        self.contribution(technique, value, densities, n)
+    }
+
+    /// The part of a shading point's estimate that no sample carries: a control variate's
+    /// `Σ_G α_G P_G(x)` over the light groups, with `masses[G] = P_G(x)` the probability that
+    /// the light technique's draw falls in group G ([`MisWeight::light_groups`]); 0 for the
+    /// weights of Veach's family.
+    #[inline]
+    fn constant_term(&self, masses: &[f32; LIGHT_GROUPS], n: &PerTechnique<f32>) -> Vec3 {
+        let _ = (masses, n);
+        Vec3::ZERO
     }
 }
 

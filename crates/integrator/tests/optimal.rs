@@ -11,10 +11,10 @@ use common::{TestScene, lum};
 use glam::{DVec3, Vec3};
 use veach_bsdf::Lambert;
 use veach_integrator::{
-    AlphaMap, DirectEstimate, DirectEstimator, DirectLighting, DirectScene, MisMoments, MisWeight,
-    OptimalWeight, PerTechnique, PinholeCamera, RenderSettings, ShadingContext, Strategy,
-    Technique, WeightKind, bsdf_technique_sample, light_technique_sample, render_optimal,
-    render_strategy, render_with, solve_alpha,
+    AlphaMap, DirectEstimate, DirectEstimator, DirectLighting, DirectScene, LIGHT_GROUPS,
+    MisMoments, MisWeight, OptimalWeight, PerTechnique, PinholeCamera, RenderSettings,
+    ShadingContext, Strategy, Technique, WeightKind, bsdf_technique_sample, light_technique_sample,
+    render_optimal, render_strategy, render_with, solve_alpha,
 };
 use veach_lights::{LightPdf, PointLight, TriangleSampling};
 use veach_sampling::stats::{z_threshold, z_two_sided};
@@ -22,7 +22,7 @@ use veach_sampling::{IndependentSampler, PdfSolidAngle, Sampler, SamplerKind};
 
 const RHO: f32 = 0.5;
 /// Every z-test of this file, for the Šidák correction.
-const COMPARISONS: usize = 12;
+const COMPARISONS: usize = 15;
 const SPP: u32 = 40_000;
 
 fn plane_scene() -> TestScene {
@@ -92,6 +92,51 @@ fn point_and_sphere_scene() -> (TestScene, f64) {
     (scene, point + sphere)
 }
 
+/// Seven lights, more than [`LIGHT_GROUPS`]: a quad facing the origin (lights 0, 1), a quad
+/// facing away from it (lights 2, 3: under power selection the light technique chooses them
+/// and `sample_li` draws nothing, the atoms of groups 2 and 3), a sphere light (4), a point
+/// light (5, a delta light in the last group) and a second sphere light (6). Light selection by
+/// `selection` (power, or the light BVH, whose pmf depends on the point and gives the back of
+/// the second quad probability 0). Radiance at the origin: ρ/π Σ E.
+fn seven_lights_scene(bvh: bool) -> (TestScene, f64) {
+    let mut scene = plane_scene();
+    let pi = std::f64::consts::PI;
+    let le_a = 2.0f32;
+    scene.add_quad_light(
+        Vec3::new(-0.5, -0.5, 2.0),
+        Vec3::Y,
+        Vec3::X,
+        Vec3::splat(le_a),
+        TriangleSampling::SolidAngle,
+    );
+    let mut e = polygon_irradiance(&square(0.5, 2.0), le_a as f64);
+    // Facing up (+z), above the origin's horizon: the origin sees only its back.
+    scene.add_quad_light(
+        Vec3::new(1.5, -0.5, 1.5),
+        Vec3::X,
+        Vec3::Y,
+        Vec3::splat(3.0),
+        TriangleSampling::Area,
+    );
+    // A sphere entirely above the horizon: E = π L (r/d)² cos θ.
+    let sphere = |scene: &mut TestScene, c: Vec3, r: f32, le: f32| {
+        scene.add_sphere_light(c, r, Vec3::splat(le));
+        let d = c.as_dvec3().length();
+        pi * le as f64 * (r as f64 / d).powi(2) * (c.z as f64 / d)
+    };
+    e += sphere(&mut scene, Vec3::new(1.5, -1.0, 2.5), 0.3, 4.0);
+    let (pos, intensity) = (Vec3::new(-1.0, 1.0, 1.5), 3.0f32);
+    scene.add_light(PointLight::new(pos, Vec3::splat(intensity), None).into());
+    let d = pos.as_dvec3().length();
+    e += intensity as f64 * (pos.z as f64 / d) / (d * d);
+    e += sphere(&mut scene, Vec3::new(-1.5, -1.0, 1.0), 0.2, 6.0);
+    let mut scene = scene.finish();
+    if bvh {
+        scene.sampler = veach_lights::LightSampler::bvh(&scene.lights).unwrap();
+    }
+    (scene, RHO as f64 / pi * e)
+}
+
 fn camera(eye: Vec3) -> PinholeCamera {
     PinholeCamera::look_at(eye, Vec3::ZERO, Vec3::Z, 1e-5).unwrap()
 }
@@ -108,25 +153,24 @@ fn settings(seed: u64, spp: u32) -> RenderSettings {
 }
 
 const ESTIMATOR: DirectLighting<OptimalWeight> = DirectLighting {
-    weight: OptimalWeight {
-        alpha: PerTechnique {
-            light: Vec3::ZERO,
-            bsdf: Vec3::ZERO,
-        },
-    },
+    weight: OptimalWeight::two_techniques(Vec3::ZERO, Vec3::ZERO),
     light_samples: 2,
     bsdf_samples: 1,
 };
 
 /// A fixed α, far from the optimum, in units of the exact value: any α must be unbiased, and
-/// a large one makes a wrong density show.
-fn fixed_alpha(exact: f64) -> AlphaMap {
+/// a large one makes a wrong density show. With one light group (the two-technique form)
+/// or with [`LIGHT_GROUPS`], each group's α different, so that a wrong group mass shows.
+fn fixed_alpha(exact: f64, groups: u32) -> AlphaMap {
     let x = exact as f32;
+    let mut w = OptimalWeight::two_techniques(Vec3::splat(-2.0 * x), Vec3::splat(3.0 * x));
+    if groups > 1 {
+        w.light_groups = groups;
+        w.light = [-2.0, 4.0, -3.0, 5.0].map(|a| Vec3::splat(a * x));
+    }
     AlphaMap {
         width: 1,
-        weights: vec![OptimalWeight {
-            alpha: PerTechnique::new(Vec3::splat(-2.0 * x), Vec3::splat(3.0 * x)),
-        }],
+        weights: vec![w],
     }
 }
 
@@ -166,21 +210,31 @@ fn check_unbiased(name: &str, scene: &TestScene, eye: Vec3, exact: f64, seed: u6
         dev < z,
         "{name}: progressive optimal MIS is biased ({dev:.2} s.e.)"
     );
-    let alpha = fixed_alpha(exact);
-    let fixed = render_optimal(
-        scene,
-        &cam,
-        &ESTIMATOR,
-        &settings(seed + 1, SPP),
-        Some(&alpha),
-        None,
-        &|_| {},
-    );
-    let dev = deviation(&format!("{name} / optimal, fixed α"), stats(&fixed), exact);
-    assert!(
-        dev < z,
-        "{name}: optimal MIS with a fixed α is biased ({dev:.2} s.e.)"
-    );
+    for groups in [1, LIGHT_GROUPS as u32] {
+        let alpha = fixed_alpha(exact, groups);
+        let estimator = DirectLighting {
+            weight: OptimalWeight::with_light_groups(groups),
+            ..ESTIMATOR
+        };
+        let fixed = render_optimal(
+            scene,
+            &cam,
+            &estimator,
+            &settings(seed + groups as u64, SPP),
+            Some(&alpha),
+            None,
+            &|_| {},
+        );
+        let dev = deviation(
+            &format!("{name} / optimal, fixed α, {groups} light groups"),
+            stats(&fixed),
+            exact,
+        );
+        assert!(
+            dev < z,
+            "{name}: optimal MIS with a fixed α over {groups} light groups is biased ({dev:.2} s.e.)"
+        );
+    }
 }
 
 #[test]
@@ -199,6 +253,19 @@ fn optimal_mis_is_unbiased_with_a_delta_light_beside_an_area_light() {
         exact,
         21,
     );
+}
+
+#[test]
+fn optimal_mis_is_unbiased_over_light_groups_with_atoms_and_point_dependent_pmfs() {
+    for (bvh, seed) in [(false, 41), (true, 51)] {
+        let (scene, exact) = seven_lights_scene(bvh);
+        let name = if bvh {
+            "seven lights, bvh"
+        } else {
+            "seven lights, power"
+        };
+        check_unbiased(name, &scene, Vec3::new(2.0, 3.0, 3.0), exact, seed);
+    }
 }
 
 /// Negative twin 1: optimal weights with the light samples' densities in the direction domain
@@ -249,12 +316,12 @@ impl DirectEstimator for DropsZeroSamples {
         if !sc.sees_viewer() {
             return out;
         }
-        let a = self.0.alpha;
-        out.radiance = a.light + a.bsdf;
+        let a = self.0;
+        out.radiance = a.light[0] + a.bsdf;
         let residual = |t: Technique, value: Vec3, p_l: f32, p_b: f32| {
             let s = p_l + p_b;
             let own = if t == Technique::Light { p_l } else { p_b };
-            value * (own / s) - a.light * (p_l / s) - a.bsdf * (p_b / s)
+            value * (own / s) - a.light[0] * (p_l / s) - a.bsdf * (p_b / s)
         };
         if let Some(s) = light_technique_sample(scene, sc, sampler, 0, 1) {
             if s.value != Vec3::ZERO {
@@ -297,7 +364,7 @@ fn the_unbiasedness_test_rejects_wrong_domains_and_dropped_samples() {
     let z = z_threshold(0.01, COMPARISONS);
     let (scene, exact) = occluded_quad_scene();
     let cam = camera(Vec3::new(3.0, 1.0, 2.0));
-    let alpha = fixed_alpha(exact).weights[0];
+    let alpha = fixed_alpha(exact, 1).weights[0];
     let twin = twin_render(&scene, &cam, &DirectionDomain(alpha), 31);
     let dev = deviation("direction-domain densities (twin)", stats(&twin), exact);
     assert!(
@@ -351,36 +418,39 @@ fn progressive_optimal_renders_do_not_depend_on_pass_size_or_threads() {
         .unwrap()
         .install(|| render_strategy(&scene, &cam, strategy, &small, None, &|_| {}));
     assert_eq!(a.mean(), b.mean());
-    // The replay of one sample is that sample as rendered (α from the samples before it).
-    let r = veach_integrator::replay_strategy(&scene, &cam, strategy, &base, (7, 9, 17));
-    let alone = render_strategy(
-        &scene,
-        &cam,
-        strategy,
-        &RenderSettings { spp: 18, ..base },
-        None,
-        &|_| {},
-    );
-    let sum17 = render_strategy(
-        &scene,
-        &cam,
-        strategy,
-        &RenderSettings { spp: 17, ..base },
-        None,
-        &|_| {},
-    );
-    let (p18, p17) = (alone.pixel(7, 9), sum17.pixel(7, 9));
-    let last = p18.mean * 18.0 - p17.mean * 17.0;
-    let replayed = r.emitted + r.direct.radiance;
+    // The replays of a pixel's samples (each with the α cross-fitted from the other fold) sum
+    // to the pixel as rendered.
+    let replayed: Vec3 = (0..base.spp)
+        .map(|s| {
+            let r = veach_integrator::replay_strategy(&scene, &cam, strategy, &base, (7, 9, s));
+            r.emitted + r.direct.radiance
+        })
+        .sum();
+    let rendered = a.pixel(7, 9).mean * base.spp as f32;
     assert!(
-        (last - replayed).abs().max_element() < 1e-4 * (1.0 + replayed.abs().max_element()),
-        "replay {replayed} vs rendered {last}"
+        (rendered - replayed).abs().max_element() < 1e-4 * (1.0 + replayed.abs().max_element()),
+        "replays {replayed} vs rendered {rendered}"
     );
+    // The cross-fitted α is not α = 0: the render differs from balance's.
+    let balance = render_strategy(
+        &scene,
+        &cam,
+        Strategy::Multi {
+            weight: WeightKind::Balance,
+            light_samples: 2,
+            bsdf_samples: 1,
+        },
+        &base,
+        None,
+        &|_| {},
+    );
+    assert_ne!(balance.pixel(7, 9).mean, a.pixel(7, 9).mean);
 }
 
 /// The 1-D integrand: techniques p₁(x) = 1 and p₂(x) = 2x on [0, 1], one sample each. A and b
 /// by the midpoint rule (n cells), then the exact variance of one estimate
-/// `V = Var_{X~p₁} c₁(X) + Var_{Y~p₂} c₂(Y)` with `cₜ = αₜ + (f − α·p)/(p₁ + p₂)`.
+/// `V = Var_{X~p₁} c₁(X) + Var_{Y~p₂} c₂(Y)` with `c₁ = (f − α·p)/(p₁ + p₂)` (α₁ is the
+/// constant term) and `c₂ = α₂ + (f − α·p)/(p₁ + p₂)`.
 fn one_d(f: impl Fn(f64) -> f64, alpha: Option<(f64, f64)>) -> (f64, f64, (f64, f64)) {
     let cells = 20_000;
     let n = PerTechnique::new(1.0f32, 1.0);
@@ -395,19 +465,27 @@ fn one_d(f: impl Fn(f64) -> f64, alpha: Option<(f64, f64)>) -> (f64, f64, (f64, 
         let d = to_densities(p1, p2);
         // One "sample" at x from the mixture, in the balance estimator of ∫h: h(x)/mix · mix dx.
         let mut cell = MisMoments::default();
-        cell.add_sample(Technique::Light, Vec3::splat((f(x) / p1) as f32), &d, &n);
+        cell.add_sample(
+            Technique::Light,
+            Some(0),
+            Vec3::splat((f(x) / p1) as f32),
+            &d,
+            &n,
+            1,
+        );
         let scale = mix / cells as f64;
-        m.a_ll += cell.a_ll * scale;
-        m.a_lb += cell.a_lb * scale;
-        m.a_bb += cell.a_bb * scale;
-        m.b_l += cell.b_l * scale;
-        m.b_b += cell.b_b * scale;
+        m.a_group[0] += cell.a_group[0] * scale;
+        m.a_group_bsdf[0] += cell.a_group_bsdf[0] * scale;
+        m.a_bsdf += cell.a_bsdf * scale;
+        for (b, c) in m.b.iter_mut().zip(&cell.b) {
+            *b += *c * scale;
+        }
     }
     let w = match alpha {
-        Some((a1, a2)) => OptimalWeight {
-            alpha: PerTechnique::new(Vec3::splat(a1 as f32), Vec3::splat(a2 as f32)),
-        },
-        None => solve_alpha(&m),
+        Some((a1, a2)) => {
+            OptimalWeight::two_techniques(Vec3::splat(a1 as f32), Vec3::splat(a2 as f32))
+        }
+        None => solve_alpha(&m, 1),
     };
     let (mut e1, mut e1s, mut e2, mut e2s) = (0.0, 0.0, 0.0, 0.0);
     for k in 0..cells {
@@ -429,10 +507,12 @@ fn one_d(f: impl Fn(f64) -> f64, alpha: Option<(f64, f64)>) -> (f64, f64, (f64, 
         e2 += c2 * p2 * dx;
         e2s += c2 * c2 * p2 * dx;
     }
+    // The light group's α is not carried by its samples: Σ_G α_G P_G, one group of mass 1.
+    let constant = w.constant_term(&[1.0, 0.0, 0.0, 0.0], &n).x as f64;
     (
-        e1 + e2,
+        e1 + e2 + constant,
         (e1s - e1 * e1) + (e2s - e2 * e2),
-        (w.alpha.light.x as f64, w.alpha.bsdf.x as f64),
+        (w.light[0].x as f64, w.bsdf.x as f64),
     )
 }
 
@@ -485,9 +565,9 @@ fn moments_of_a_pixel_give_the_alpha_of_its_integrand() {
     let cam = camera(Vec3::new(2.0, 0.5, 3.0));
     let s = settings(3, 256);
     let alpha = veach_integrator::estimate_alpha(&scene, &cam, &ESTIMATOR, &s);
-    let a = alpha.weights[0].alpha;
-    println!("α_L {} α_B {}", a.light, a.bsdf);
-    assert!(a.light.abs().max_element() < 1e-3, "{}", a.light);
+    let a = alpha.weights[0];
+    println!("α_L {} α_B {}", a.light[0], a.bsdf);
+    assert!(a.light[0].abs().max_element() < 1e-3, "{}", a.light[0]);
     assert!(
         (a.bsdf - Vec3::splat(le * RHO)).abs().max_element() < 1e-3,
         "{}",
