@@ -141,8 +141,8 @@ struct RenderArgs {
     #[arg(long, default_value_t = 1, value_parser = non_negative_u32, allow_negative_numbers = true)]
     bsdf_samples: u32,
     /// MIS weight: balance, power, power:BETA, max, cutoff, cutoff:ALPHA, mean, or optimal
-    /// (Kondapaneni et al. 2019: α per pixel from its earlier samples; direct integrator,
-    /// independent sampler).
+    /// (Kondapaneni et al. 2019, a control variate per light, α per pixel cross-fitted over 4
+    /// folds of its samples; direct integrator, independent sampler).
     #[arg(long, default_value = "balance")]
     mis: MisArg,
     /// One-sample MIS: choose light sampling with probability n_L/(n_L+n_B) per sample.
@@ -490,7 +490,12 @@ fn render(args: RenderArgs) -> Result<()> {
     }
     if optimal && args.part.is_some() {
         bail!(
-            "--mis optimal estimates α from each pixel's earlier samples, so a render cannot be split with --part"
+            "--mis optimal fits α to all of each pixel's samples, so a render cannot be split with --part"
+        );
+    }
+    if optimal && film_layers(&args.aov).variance {
+        bail!(
+            "--mis optimal: no variance layer (α is fitted once all samples are in, and the samples' spread at α = 0 is not the variance of the optimal estimate)"
         );
     }
     // Optimal MIS draws independent samples (α must not depend on the points it weights).

@@ -254,6 +254,7 @@ fn optimal_mis_renders_with_independent_samples_and_refuses_what_it_cannot_do() 
         (&["--integrator", "path"][..], "--integrator path"),
         (&["--one-sample"][..], "--one-sample"),
         (&["--part", "0/2"][..], "--part"),
+        (&["--aov", "variance"][..], "variance"),
     ] {
         let out = veach()
             .args(["render", &scene])

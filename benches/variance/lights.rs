@@ -23,8 +23,8 @@
 //!   heavy-tailed (power selection's relMSE of one render *grows* from 256 to 1024 spp, seed 5:
 //!   0.22 → 0.30), so that 16-spp renders mostly miss the rare huge samples and their median
 //!   flatters the estimator with the heavier tail;
-//! * `veach-mis` optimal: MIS balance 1 + 1 against optimal MIS 1 + 1 with α from the pixel's
-//!   earlier samples (`--mis optimal`), both with the independent sampler (which optimal MIS
+//! * `veach-mis` optimal: MIS balance 1 + 1 against optimal MIS 1 + 1 with a control variate
+//!   per light and α cross-fitted over folds of the pixel's samples (`--mis optimal`), both with the independent sampler (which optimal MIS
 //!   always uses) and BVH selection.
 //!
 //! For every seed `1 ..= seeds` each arm renders one image at `spp` (arms interleaved within a

@@ -87,9 +87,9 @@ pub use film::{Film, FilmError, FilmLayers, FilmSample, Layer, PixelCounts, Pixe
 pub use optimal::{BASIS, LIGHT_GROUPS, MisMoments, OptimalWeight, light_group, solve_alpha};
 pub use path::{PathTracer, RussianRoulette};
 pub use render::{
-    AlphaMap, DirectEstimator, OPTIMAL_FOLDS, Part, Progress, RenderSettings, SampleReplay,
-    Strategy, WithEstimator, estimate_alpha, render, render_optimal, render_strategy, render_with,
-    replay_sample, replay_strategy,
+    AlphaMap, DirectEstimator, OPTIMAL_FOLDS, OPTIMAL_MIN_SAMPLES, Part, Progress, RenderSettings,
+    SampleReplay, Strategy, WithEstimator, estimate_alpha, render, render_optimal, render_strategy,
+    render_with, replay_sample, replay_strategy,
 };
 pub use scene::{DirectScene, SurfaceHit, SurfaceMaterial};
 pub use shading::ShadingContext;

@@ -72,12 +72,18 @@
 //! independent sampler, so the folds are independent and each fold's estimate is unbiased given
 //! its α (hence unconditionally). Because every estimate is linear in α, the samples are
 //! rendered once at α = 0 and corrected by `Σₖ αₖ slopeₖ` once all are in
-//! ([`MisMoments::correction`]). Compared with solving α for sample s from the samples before
-//! s, no sample is weighted by an α of a handful of samples: on the lecture's plates the
-//! per-light α of 4 or 8 samples is so far off that it made the image 5.6× *worse* than
-//! balance, where the cross-fitted α is within 3 % of one from a 1024-spp pilot. Under
-//! Owen-scrambled Sobol points the folds would depend on one another, and the argument fails:
-//! it is not offered.
+//! ([`MisMoments::correction`]). A fold whose other folds hold fewer than
+//! [`crate::OPTIMAL_MIN_SAMPLES`] pixel samples keeps α = 0. Compared with solving α for sample s
+//! from the samples before s, no sample is weighted by an α of a handful of samples: on the
+//! lecture's plates the per-light α of 4 or 8 samples is so far off that it made the image 5.6×
+//! *worse* than balance, where with the cross-fitted α the image's relMSE is within 3 % of its
+//! relMSE with α from a 1024-spp pilot. Under Owen-scrambled Sobol points the folds would depend
+//! on one another, and the argument fails: it is not offered.
+//!
+//! α is one per pixel while the shading point moves with the camera sample, so `(E A)⁻¹ E b`
+//! minimises the variance of the pixel's estimate only to the extent that the techniques'
+//! residual means vanish at every shading point, not only on average over the pixel: the
+//! per-point optimality above is what the theorem gives.
 
 use crate::technique::{Densities, PerTechnique, Technique};
 use crate::weight::{Balance, MisWeight};
@@ -130,7 +136,11 @@ fn ratios(
                 Technique::Light => p_l,
                 Technique::Bsdf => p_b,
             };
-            Some((group, p_l / s, p_b / s, value * (p_t / s)))
+            // A technique with no samples has no basis function: its α term would have no
+            // samples to carry it (the BSDF's α_B/n_B) or no constant term (the light groups').
+            let r_g = if n.light > 0.0 { p_l / s } else { 0.0 };
+            let r_b = if n.bsdf > 0.0 { p_b / s } else { 0.0 };
+            Some((group, r_g, r_b, value * (p_t / s)))
         }
     }
 }
@@ -262,6 +272,8 @@ pub struct MisMoments {
     pub slope_light: [f64; BASIS],
     /// `Σ ∂c/∂α_k` of the BSDF technique's share (its samples).
     pub slope_bsdf: [f64; BASIS],
+    /// How many pixel samples (camera rays that reached a surface) these moments sum.
+    pub pixel_samples: u32,
 }
 
 impl MisMoments {
@@ -371,6 +383,7 @@ impl MisMoments {
             *a += b;
         }
         self.a_bsdf += o.a_bsdf;
+        self.pixel_samples += o.pixel_samples;
         for (a, b) in self.b.iter_mut().zip(&o.b) {
             *a += *b;
         }
@@ -432,15 +445,16 @@ pub fn solve_alpha(m: &MisMoments, groups: u32) -> OptimalWeight {
         }
         alpha[i] = v / l[i][i];
     }
-    if !alpha.iter().all(|a| a.is_finite()) {
-        return zero;
-    }
     let mut w = zero;
     let groups = w.light_groups() as usize;
     for (l, a) in w.light.iter_mut().zip(&alpha).take(groups) {
         *l = a.as_vec3();
     }
     w.bsdf = alpha[BSDF].as_vec3();
+    // Finite in f32 too (the film adds α · slopes in f32).
+    if !(w.light.iter().all(|a| a.is_finite()) && w.bsdf.is_finite()) {
+        return zero;
+    }
     w
 }
 

@@ -175,8 +175,8 @@ pub enum Strategy {
         roulette: RussianRoulette,
     },
     /// [`DirectLighting`] with optimal MIS weights ([`OptimalWeight`], Kondapaneni et al.
-    /// 2019): per pixel, α for each sample is solved from the moments of the pixel's earlier
-    /// samples ([`render_optimal`]). Drawn from the independent sampler whatever
+    /// 2019) over [`crate::LIGHT_GROUPS`] light groups: per pixel, α is cross-fitted over folds of
+    /// the pixel's samples ([`render_optimal`]). Drawn from the independent sampler whatever
     /// [`RenderSettings::sampler`] says (see [`crate::optimal`] on why).
     Optimal {
         /// n_L.
@@ -468,7 +468,7 @@ impl Strategy {
     /// Calls `f.run` with the estimator this strategy names, dispatching by `match` on the
     /// technique model and the weight (sixteen monomorphised instances in all). For
     /// [`Strategy::Optimal`] that is `DirectLighting<OptimalWeight>` with α = 0 (the balance
-    /// heuristic, with every sample evaluated): the per-pixel α of earlier samples is
+    /// heuristic, with every sample evaluated): the per-pixel cross-fitted α is
     /// [`render_optimal`]'s, which [`render_strategy`] and [`replay_strategy`] call instead.
     pub fn dispatch<F: WithEstimator>(self, f: F) -> F::Output {
         fn with_weight<F: WithEstimator, W: MisWeight>(
@@ -616,9 +616,7 @@ pub fn replay_strategy<S: DirectScene>(
             let r = pixel_sample::<IndependentSampler, _, _>(
                 scene, camera, &estimator, &settings, x, y, s,
             );
-            if r.film_sample().accepted() {
-                add_replay_moments(&mut folds[((s - first) % OPTIMAL_FOLDS) as usize], &r);
-            }
+            add_replay_moments(&mut folds[((s - first) % OPTIMAL_FOLDS) as usize], &r);
         }
         let fold = (sample.saturating_sub(first) % OPTIMAL_FOLDS) as usize;
         let weight = cross_fitted_alpha(&folds, fold, groups);
@@ -665,22 +663,33 @@ pub struct AlphaMap {
     pub weights: Vec<OptimalWeight>,
 }
 
-/// Adds one pixel sample's moments (a camera ray that hit nothing has none: its estimate is
-/// exactly 0, whatever α).
+/// The fewest pixel samples (camera rays that reached a surface) the other folds must hold
+/// for [`render_optimal`] to weight a fold by their α; with fewer, the fold keeps α = 0
+/// (balance). Per-light α from 16 samples of another seed made some renders of the lecture's
+/// scene 3 – 15× worse than balance, from 64 it was within 1 % of a 1024-sample α.
+pub const OPTIMAL_MIN_SAMPLES: u32 = 32;
+
+/// Adds one pixel sample's moments, if the film keeps the sample (a camera ray that hit
+/// nothing has none: its estimate is exactly 0, whatever α).
 #[inline]
 fn add_replay_moments(moments: &mut MisMoments, r: &SampleReplay) {
-    if r.hit.is_some() {
+    if r.hit.is_some() && r.film_sample().accepted() {
         moments.merge(&r.direct.moments);
+        moments.pixel_samples += 1;
     }
 }
 
-/// The α of fold `fold` from the moments of the other folds.
+/// The α of fold `fold` from the moments of the other folds (α = 0 if they hold fewer than
+/// [`OPTIMAL_MIN_SAMPLES`] pixel samples).
 fn cross_fitted_alpha(folds: &[MisMoments], fold: usize, groups: u32) -> OptimalWeight {
     let mut others = MisMoments::default();
     for (k, m) in folds.iter().enumerate() {
         if k != fold {
             others.merge(m);
         }
+    }
+    if others.pixel_samples < OPTIMAL_MIN_SAMPLES {
+        return OptimalWeight::with_light_groups(groups);
     }
     solve_alpha(&others, groups)
 }
@@ -694,7 +703,8 @@ fn cross_fitted_alpha(folds: &[MisMoments], fold: usize, groups: u32) -> Optimal
 /// linear in α ([`MisMoments::correction`]). A fold's α is independent of the samples it weights
 /// (the samples come from the independent sampler, `settings.sampler` is ignored), so each
 /// fold's estimate is unbiased given its α and the image is unbiased; every sample is weighted
-/// by an α estimated from half the pixel's samples, none by an α of its first few. The image is
+/// by an α estimated from three quarters of the pixel's samples (α = 0 where those are fewer
+/// than [`OPTIMAL_MIN_SAMPLES`]), none by an α of a pixel's first few. The image is
 /// a pure function of the settings as for [`render`], except that a split into parts
 /// ([`RenderSettings::part`]) fits α within each part. The variance layer is that of the α = 0
 /// estimates.
@@ -742,12 +752,11 @@ pub fn render_optimal<S: DirectScene>(
         |settings, pixel: &mut Vec<MisMoments>, x, y, s| {
             let r =
                 pixel_sample::<IndependentSampler, _, _>(scene, camera, &zero, settings, x, y, s);
-            let out = r.film_sample();
-            if out.accepted() {
+            if r.hit.is_some() {
                 pixel.resize(folds, MisMoments::default());
                 add_replay_moments(&mut pixel[((s - first) % OPTIMAL_FOLDS) as usize], &r);
             }
-            out
+            r.film_sample()
         },
         |tiles| {
             tiles.par_iter_mut().for_each(|t| {

@@ -265,19 +265,14 @@ pub fn light_group_masses<S: DirectScene>(
 ) -> [f32; LIGHT_GROUPS] {
     let mut masses = [0.0; LIGHT_GROUPS];
     let last = light_group(None, groups);
-    let count = scene.lights().len();
-    let sp = sc.shading_point();
-    let lobe = if last > 0 {
-        selection_lobe(scene, sc)
-    } else {
-        None
-    };
-    let mut rest = 1.0;
-    for (l, m) in masses.iter_mut().enumerate().take(last.min(count)) {
-        *m = scene.light_sampler().pmf_at_lobe(&sp, lobe.as_ref(), l);
-        rest -= *m;
+    if last > 0 {
+        let lobe = selection_lobe(scene, sc);
+        let n = last.min(scene.lights().len());
+        scene
+            .light_sampler()
+            .pmfs_at_lobe(&sc.shading_point(), lobe.as_ref(), &mut masses[..n]);
     }
-    masses[last] = rest;
+    masses[last] = masses[..last].iter().fold(1.0, |rest, m| rest - m);
     masses
 }
 

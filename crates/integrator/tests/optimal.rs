@@ -22,7 +22,7 @@ use veach_sampling::{IndependentSampler, PdfSolidAngle, Sampler, SamplerKind};
 
 const RHO: f32 = 0.5;
 /// Every z-test of this file, for the Šidák correction.
-const COMPARISONS: usize = 15;
+const COMPARISONS: usize = 17;
 const SPP: u32 = 40_000;
 
 fn plane_scene() -> TestScene {
@@ -190,7 +190,10 @@ fn deviation(name: &str, (mean, se): (f64, f64), exact: f64) -> f64 {
 fn check_unbiased(name: &str, scene: &TestScene, eye: Vec3, exact: f64, seed: u64) {
     let z = z_threshold(0.01, COMPARISONS);
     let cam = camera(eye);
-    let progressive = render_strategy(
+    // The standard error of a cross-fitted render comes from the spread of its α = 0 samples
+    // (the film's variance layer): larger than the optimal estimate's where α helps, so the
+    // test is conservative there, and smaller where a poor α hurts, where it fails sooner.
+    let cross_fitted = render_strategy(
         scene,
         &cam,
         Strategy::Optimal {
@@ -202,13 +205,13 @@ fn check_unbiased(name: &str, scene: &TestScene, eye: Vec3, exact: f64, seed: u6
         &|_| {},
     );
     let dev = deviation(
-        &format!("{name} / optimal, progressive α"),
-        stats(&progressive),
+        &format!("{name} / optimal, cross-fitted α"),
+        stats(&cross_fitted),
         exact,
     );
     assert!(
         dev < z,
-        "{name}: progressive optimal MIS is biased ({dev:.2} s.e.)"
+        "{name}: cross-fitted optimal MIS is biased ({dev:.2} s.e.)"
     );
     for groups in [1, LIGHT_GROUPS as u32] {
         let alpha = fixed_alpha(exact, groups);
@@ -265,6 +268,41 @@ fn optimal_mis_is_unbiased_over_light_groups_with_atoms_and_point_dependent_pmfs
             "seven lights, power"
         };
         check_unbiased(name, &scene, Vec3::new(2.0, 3.0, 3.0), exact, seed);
+    }
+}
+
+#[test]
+fn optimal_mis_is_unbiased_with_one_technique_only() {
+    // With n_B = 0 (n_L = 0) the BSDF's (the light groups') α has no samples (no constant term)
+    // to carry it: the basis function must drop out, or F is biased by −α ∫ p over the other
+    // technique's support. A fixed α far from the optimum makes that show.
+    let z = z_threshold(0.01, COMPARISONS);
+    let (scene, exact) = occluded_quad_scene();
+    let cam = camera(Vec3::new(3.0, 1.0, 2.0));
+    for (k, (light_samples, bsdf_samples)) in [(1, 0), (0, 1)].into_iter().enumerate() {
+        let estimator = DirectLighting {
+            weight: OptimalWeight::with_light_groups(LIGHT_GROUPS as u32),
+            light_samples,
+            bsdf_samples,
+        };
+        let film = render_optimal(
+            &scene,
+            &cam,
+            &estimator,
+            &settings(61 + k as u64, SPP),
+            Some(&fixed_alpha(exact, LIGHT_GROUPS as u32)),
+            None,
+            &|_| {},
+        );
+        let dev = deviation(
+            &format!("occluded quad / optimal {light_samples}+{bsdf_samples}, fixed α"),
+            stats(&film),
+            exact,
+        );
+        assert!(
+            dev < z,
+            "optimal MIS {light_samples}+{bsdf_samples} is biased ({dev:.2} s.e.)"
+        );
     }
 }
 
@@ -392,7 +430,7 @@ fn the_unbiasedness_test_rejects_wrong_domains_and_dropped_samples() {
 }
 
 #[test]
-fn progressive_optimal_renders_do_not_depend_on_pass_size_or_threads() {
+fn cross_fitted_optimal_renders_do_not_depend_on_pass_size_or_threads() {
     let (scene, _) = occluded_quad_scene();
     let cam = PinholeCamera::look_at(Vec3::new(3.0, 1.0, 2.0), Vec3::ZERO, Vec3::Z, 0.6).unwrap();
     let strategy = Strategy::Optimal {
@@ -402,7 +440,8 @@ fn progressive_optimal_renders_do_not_depend_on_pass_size_or_threads() {
     let base = RenderSettings {
         width: 24,
         height: 16,
-        spp: 24,
+        // The other three folds hold 36 ≥ OPTIMAL_MIN_SAMPLES samples: α is fitted.
+        spp: 48,
         seed: 5,
         pass_spp: 24,
         ..Default::default()
@@ -418,7 +457,7 @@ fn progressive_optimal_renders_do_not_depend_on_pass_size_or_threads() {
         .unwrap()
         .install(|| render_strategy(&scene, &cam, strategy, &small, None, &|_| {}));
     assert_eq!(a.mean(), b.mean());
-    // The replays of a pixel's samples (each with the α cross-fitted from the other fold) sum
+    // The replays of a pixel's samples (each with the α cross-fitted from the other folds) sum
     // to the pixel as rendered.
     let replayed: Vec3 = (0..base.spp)
         .map(|s| {

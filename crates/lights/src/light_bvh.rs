@@ -676,6 +676,49 @@ impl LightBvh {
         self.pmf_lobe(sp, None, index)
     }
 
+    /// `out[l] = pmf_lobe(sp, lobe, l)` for the lights `l < out.len()`, bit for bit, with the
+    /// child probabilities of the nodes their root-to-leaf paths share computed once (every path
+    /// starts at the root; the first 12 nodes visited are remembered, which covers the shared
+    /// top of the tree): what a control variate over several lights asks at every shading
+    /// point.
+    pub fn pmfs_lobe(&self, sp: &ShadingPoint, lobe: Option<&GlossyLobe>, out: &mut [f32]) {
+        type Probabilities = Option<([f32; 2], [usize; 2])>;
+        const MEMO: usize = 12;
+        let mut memo: [(usize, Probabilities); MEMO] = [(usize::MAX, None); MEMO];
+        let mut filled = 0;
+        for (index, pmf_out) in out.iter_mut().enumerate() {
+            *pmf_out = match self.place.get(index) {
+                Some(&Place::Tree { path, depth }) if depth > 0 => {
+                    let mut pmf = self.p_tree;
+                    let mut node = 0;
+                    for level in 0..depth {
+                        let known = memo[..filled].iter().find(|(n, _)| *n == node);
+                        let probabilities = match known {
+                            Some(&(_, p)) => p,
+                            None => {
+                                let p = self.child_probabilities(node, sp, lobe);
+                                if filled < MEMO {
+                                    memo[filled] = (node, p);
+                                    filled += 1;
+                                }
+                                p
+                            }
+                        };
+                        let Some((p, children)) = probabilities else {
+                            pmf = 0.0;
+                            break;
+                        };
+                        let k = ((path >> level) & 1) as usize;
+                        pmf *= p[k];
+                        node = children[k];
+                    }
+                    pmf
+                }
+                _ => self.pmf_lobe(sp, lobe, index),
+            };
+        }
+    }
+
     /// The probability that [`LightBvh::sample_lobe`] returns `index` at `sp` with `lobe`, bit
     /// for bit the pmf it returns with it.
     pub fn pmf_lobe(&self, sp: &ShadingPoint, lobe: Option<&GlossyLobe>, index: usize) -> f32 {

@@ -258,6 +258,22 @@ impl LightSampler {
         }
     }
 
+    /// `out[l] = pmf_at_lobe(sp, lobe, l)` for the lights `l < out.len()` (0 beyond the last
+    /// light), bit for bit; the light BVH walks the nodes their paths share once.
+    #[inline]
+    pub fn pmfs_at_lobe(&self, sp: &ShadingPoint, lobe: Option<&GlossyLobe>, out: &mut [f32]) {
+        match &self.kind {
+            Kind::Bvh {
+                bvh, bsdf_aware, ..
+            } => bvh.pmfs_lobe(sp, if *bsdf_aware { lobe } else { None }, out),
+            _ => {
+                for (l, p) in out.iter_mut().enumerate() {
+                    *p = self.pmf(l);
+                }
+            }
+        }
+    }
+
     /// The probability that [`LightSampler::sample_at_lobe`] returns `index` at `sp` with
     /// `lobe`, bit for bit the pmf it returns with it.
     #[inline]

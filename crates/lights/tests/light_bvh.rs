@@ -560,3 +560,46 @@ fn uniform_and_power_ignore_the_point() {
     assert_eq!("bvh".parse(), Ok(veach_lights::LightSelection::Bvh));
     assert!("nearest".parse::<veach_lights::LightSelection>().is_err());
 }
+
+/// `pmfs_at_lobe` (several lights' pmfs, the nodes their paths share walked once) is
+/// `pmf_at_lobe` of each light bit for bit, with and without a lobe, for every selection kind,
+/// and 0 beyond the last light.
+#[test]
+fn pmfs_of_several_lights_are_each_lights_pmf() {
+    let lights = many_lights();
+    let n = lights.len();
+    for sampler in [
+        LightSampler::bvh(&lights).unwrap(),
+        LightSampler::bvh_bsdf(&lights).unwrap(),
+        LightSampler::power(&lights).unwrap(),
+        LightSampler::uniform(n).unwrap(),
+    ] {
+        for (name, sp) in points() {
+            let wo = (sp.n + Vec3::new(0.3, -0.2, 0.1)).normalize();
+            let ward = GlossyLobe::ward(
+                wo,
+                sp.n,
+                Vec3::splat(0.05),
+                Vec3::splat(0.8),
+                glam::Vec2::splat(0.1),
+            );
+            for lobe in [None, ward.as_ref()] {
+                let mut all = vec![f32::NAN; n + 3];
+                sampler.pmfs_at_lobe(&sp, lobe, &mut all);
+                for (i, p) in all.iter().enumerate() {
+                    let one = if i < n {
+                        sampler.pmf_at_lobe(&sp, lobe, i)
+                    } else {
+                        0.0
+                    };
+                    assert_eq!(
+                        p.to_bits(),
+                        one.to_bits(),
+                        "{name}: light {i}: {p} vs {one}"
+                    );
+                }
+                assert!(all.iter().any(|&p| p > 0.0), "{name}: every pmf 0");
+            }
+        }
+    }
+}
