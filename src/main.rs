@@ -191,7 +191,8 @@ struct RenderArgs {
     #[arg(long, short)]
     quiet: bool,
     /// Replay one pixel sample X,Y,SAMPLE exactly as the render computes it (same random
-    /// stream), print what it computed, and write no image (like pbrt-v4's --debugstart).
+    /// stream), print what it computed, and write no image (like pbrt-v4's --debugstart). With
+    /// --mis optimal, give the render's --spp: α is cross-fitted from all of the pixel's samples.
     #[arg(long, value_parser = parse_sample)]
     debug_sample: Option<(u32, u32, u32)>,
     /// Render only part K of N (0 ≤ K < N): for every pixel the samples K·spp/N ..
