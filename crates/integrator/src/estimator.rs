@@ -5,12 +5,12 @@ use crate::optimal::MisMoments;
 use crate::scene::DirectScene;
 use crate::shading::ShadingContext;
 use crate::technique::{
-    Densities, PerTechnique, Technique, bsdf_technique_sample, light_group_masses,
-    light_technique_draw, light_technique_sample,
+    Densities, PerTechnique, Technique, bsdf_technique_sample, bsdf_technique_sample_in,
+    light_group_masses_in, light_technique_draw_in, light_technique_sample,
 };
 use crate::weight::MisWeight;
 use glam::Vec3;
-use veach_lights::LightPdf;
+use veach_lights::{LightPdf, NodeMemo};
 use veach_sampling::PdfSolidAngle;
 use veach_sampling::{Draw, Sampler, dims};
 
@@ -75,14 +75,31 @@ impl<W: MisWeight> DirectLighting<W> {
             return out;
         }
         let groups = self.weight.light_groups();
+        // One shading point: where the selection walks the light BVH several times, the walks
+        // share their nodes.
+        let mut memo_store;
+        let mut memo = if W::NEEDS_ZERO_SAMPLES || self.light_samples + self.bsdf_samples > 2 {
+            memo_store = NodeMemo::default();
+            Some(&mut memo_store)
+        } else {
+            None
+        };
         if W::NEEDS_ZERO_SAMPLES && self.light_samples > 0 {
-            let masses = light_group_masses(scene, sc, groups.max(1));
+            let memo = memo.as_deref_mut().expect("kept for the optimal weight");
+            let masses = light_group_masses_in(scene, sc, groups.max(1), memo);
             out.weighted.light += self.weight.constant_term(&masses, &n);
             out.moments.add_constant(&masses, groups, &n);
         }
 
         for j in 0..self.light_samples {
-            let s = match light_technique_draw(scene, sc, sampler, j, self.light_samples) {
+            let s = match light_technique_draw_in(
+                scene,
+                sc,
+                sampler,
+                j,
+                self.light_samples,
+                memo.as_deref_mut(),
+            ) {
                 Ok(s) => s,
                 Err(chosen) => {
                     if W::NEEDS_ZERO_SAMPLES {
@@ -116,7 +133,14 @@ impl<W: MisWeight> DirectLighting<W> {
         }
 
         for j in 0..self.bsdf_samples {
-            let Some(s) = bsdf_technique_sample(scene, sc, sampler, j, self.bsdf_samples) else {
+            let Some(s) = bsdf_technique_sample_in(
+                scene,
+                sc,
+                sampler,
+                j,
+                self.bsdf_samples,
+                memo.as_deref_mut(),
+            ) else {
                 if W::NEEDS_ZERO_SAMPLES {
                     // Its contribution `α_B/n_B − α_B r_B` is 0; A_BB still counts it.
                     out.moments.add_empty_bsdf(1, &n);

@@ -20,9 +20,12 @@
 use crate::estimator::DirectEstimate;
 use crate::scene::DirectScene;
 use crate::shading::ShadingContext;
-use crate::technique::{PerTechnique, Technique, bsdf_technique_sample, light_technique_sample};
+use crate::technique::{
+    PerTechnique, Technique, bsdf_technique_sample_in, light_technique_draw_in,
+};
 use crate::weight::MisWeight;
 use glam::{Vec2, Vec3};
+use veach_lights::NodeMemo;
 use veach_sampling::{Draw, Sampler, dims};
 
 /// Russian-roulette settings of the path tracer.
@@ -114,9 +117,25 @@ impl<W: MisWeight> PathTracer<W> {
                 inner: &mut *sampler,
                 offset: depth * dims::PER_VERTEX,
             };
+            // One shading point: where the selection walks the light BVH several times, the
+            // walks share their nodes.
+            let mut memo_store;
+            let mut memo = if self.light_samples + self.bsdf_samples > 2 {
+                memo_store = NodeMemo::default();
+                Some(&mut memo_store)
+            } else {
+                None
+            };
             for j in 0..self.light_samples {
-                let Some(s) = light_technique_sample(scene, &sc, &mut vs, j, self.light_samples)
-                else {
+                let drawn = light_technique_draw_in(
+                    scene,
+                    &sc,
+                    &mut vs,
+                    j,
+                    self.light_samples,
+                    memo.as_deref_mut(),
+                );
+                let Ok(s) = drawn else {
                     continue;
                 };
                 if s.value == Vec3::ZERO {
@@ -128,8 +147,15 @@ impl<W: MisWeight> PathTracer<W> {
             }
             let mut next = None;
             for j in 0..self.bsdf_samples {
-                let Some(s) = bsdf_technique_sample(scene, &sc, &mut vs, j, self.bsdf_samples)
-                else {
+                let drawn = bsdf_technique_sample_in(
+                    scene,
+                    &sc,
+                    &mut vs,
+                    j,
+                    self.bsdf_samples,
+                    memo.as_deref_mut(),
+                );
+                let Some(s) = drawn else {
                     continue;
                 };
                 if j == 0 {
@@ -147,7 +173,7 @@ impl<W: MisWeight> PathTracer<W> {
                 break;
             }
             if self.bsdf_samples == 0 {
-                next = bsdf_technique_sample(scene, &sc, &mut vs, 0, 1);
+                next = bsdf_technique_sample_in(scene, &sc, &mut vs, 0, 1, memo);
             }
             let Some(s) = next else { break };
             let Some(hit) = s.hit else { break };

@@ -14,7 +14,7 @@ use crate::shading::ShadingContext;
 use glam::Vec3;
 use std::ops::{Index, IndexMut};
 use veach_accel::{offset_ray_origin, spawn_ray_to};
-use veach_lights::{GlossyLobe, LightPdf, LightSelection};
+use veach_lights::{GlossyLobe, LightPdf, LightSelection, NodeMemo};
 use veach_sampling::{Draw, PdfSolidAngle, Sampler, dims};
 
 /// A sampling technique of direct lighting.
@@ -191,12 +191,31 @@ pub fn light_technique_draw<S: DirectScene, R: Sampler>(
     j: u32,
     n: u32,
 ) -> Result<LightTechniqueSample, Option<u32>> {
+    light_technique_draw_in(scene, sc, sampler, j, n, None)
+}
+
+/// [`light_technique_draw`], the light BVH's node computations at `sc` shared through `memo`
+/// if given, which must belong to `sc` (and `scene`): bit for bit the same sample. A memo
+/// costs ~100 instructions per shading point to keep, so it pays only where several walks of
+/// the tree share a point (the optimal weight's group masses, n_L + n_B > 2).
+#[inline]
+pub(crate) fn light_technique_draw_in<S: DirectScene, R: Sampler>(
+    scene: &S,
+    sc: &ShadingContext,
+    sampler: &mut R,
+    j: u32,
+    n: u32,
+    memo: Option<&mut NodeMemo>,
+) -> Result<LightTechniqueSample, Option<u32>> {
     let u_select = sampler.sample_1d(Draw::new(dims::LIGHT_SELECT, j, n));
     let sp = sc.shading_point();
-    let (index, pmf) = scene
-        .light_sampler()
-        .sample_at_lobe(&sp, selection_lobe(scene, sc).as_ref(), u_select)
-        .ok_or(None)?;
+    let lobe = selection_lobe(scene, sc);
+    let selection = scene.light_sampler();
+    let (index, pmf) = match memo {
+        Some(memo) => selection.sample_at_lobe_memo(&sp, lobe.as_ref(), u_select, memo),
+        None => selection.sample_at_lobe(&sp, lobe.as_ref(), u_select),
+    }
+    .ok_or(None)?;
     let u = sampler.sample_2d(Draw::new(dims::LIGHT_POINT, j, n));
     let light = &scene.lights()[index];
     let ls = light.sample_li(&sp, u).ok_or(Some(index as u32))?;
@@ -263,14 +282,29 @@ pub fn light_group_masses<S: DirectScene>(
     sc: &ShadingContext,
     groups: u32,
 ) -> [f32; LIGHT_GROUPS] {
+    light_group_masses_in(scene, sc, groups, &mut NodeMemo::default())
+}
+
+/// [`light_group_masses`] with the light BVH's node computations at `sc` shared through
+/// `memo`, which must belong to `sc` (and `scene`): bit for bit the same masses.
+#[inline]
+pub(crate) fn light_group_masses_in<S: DirectScene>(
+    scene: &S,
+    sc: &ShadingContext,
+    groups: u32,
+    memo: &mut NodeMemo,
+) -> [f32; LIGHT_GROUPS] {
     let mut masses = [0.0; LIGHT_GROUPS];
     let last = light_group(None, groups);
     if last > 0 {
         let lobe = selection_lobe(scene, sc);
         let n = last.min(scene.lights().len());
-        scene
-            .light_sampler()
-            .pmfs_at_lobe(&sc.shading_point(), lobe.as_ref(), &mut masses[..n]);
+        scene.light_sampler().pmfs_at_lobe(
+            &sc.shading_point(),
+            lobe.as_ref(),
+            &mut masses[..n],
+            memo,
+        );
     }
     masses[last] = masses[..last].iter().fold(1.0, |rest, m| rest - m);
     masses
@@ -284,13 +318,20 @@ fn emitter_along<S: DirectScene>(
     scene: &S,
     sc: &ShadingContext,
     wi: Vec3,
+    mut memo: Option<&mut NodeMemo>,
 ) -> (Vec3, PdfSolidAngle, Option<SurfaceHit>) {
     let origin = offset_ray_origin(sc.p, sc.ng, wi);
     let sp = sc.shading_point();
     let lights = scene.lights();
     let sampler = scene.light_sampler();
     // The selection pmf, asked for only where an emitter is reached.
-    let pmf = |l: u32| sampler.pmf_at_lobe(&sp, selection_lobe(scene, sc).as_ref(), l as usize);
+    let mut pmf = |l: u32| {
+        let lobe = selection_lobe(scene, sc);
+        match memo.as_deref_mut() {
+            Some(memo) => sampler.pmf_at_lobe_memo(&sp, lobe.as_ref(), l as usize, memo),
+            None => sampler.pmf_at_lobe(&sp, lobe.as_ref(), l as usize),
+        }
+    };
     let hit = scene.intersect(origin, wi);
     let (le, pdf) = match hit {
         Some(hit) => match hit.light {
@@ -336,6 +377,20 @@ pub fn bsdf_technique_sample<S: DirectScene, R: Sampler>(
     j: u32,
     n: u32,
 ) -> Option<BsdfTechniqueSample> {
+    bsdf_technique_sample_in(scene, sc, sampler, j, n, None)
+}
+
+/// [`bsdf_technique_sample`], the light BVH's node computations at `sc` shared through `memo`
+/// if given ([`light_technique_draw_in`]): bit for bit the same sample.
+#[inline]
+pub(crate) fn bsdf_technique_sample_in<S: DirectScene, R: Sampler>(
+    scene: &S,
+    sc: &ShadingContext,
+    sampler: &mut R,
+    j: u32,
+    n: u32,
+    memo: Option<&mut NodeMemo>,
+) -> Option<BsdfTechniqueSample> {
     let uc = sampler.sample_1d(Draw::new(dims::BSDF_LOBE, j, n));
     let u = sampler.sample_2d(Draw::new(dims::BSDF_DIRECTION, j, n));
     let bs = sc.bsdf.sample(sc.wo_local(), uc, u)?;
@@ -355,7 +410,7 @@ pub fn bsdf_technique_sample<S: DirectScene, R: Sampler>(
         out.weight = Vec3::ZERO;
         return Some(out);
     }
-    let (le, p_l, hit) = emitter_along(scene, sc, wi);
+    let (le, p_l, hit) = emitter_along(scene, sc, wi, memo);
     out.hit = hit;
     out.densities.light = LightPdf::SolidAngle(p_l);
     if p_l.value() > 0.0 {

@@ -73,7 +73,7 @@ mod triangle;
 pub use directional::DirectionalLight;
 pub use environment::ConstantEnvironment;
 pub use environment_map::{EnvironmentMap, EnvironmentMapError};
-pub use light_bvh::{GlossyLobe, LightBounds, LightBvh};
+pub use light_bvh::{GlossyLobe, LightBounds, LightBvh, NodeMemo};
 pub use point::PointLight;
 pub use sampler::{LightSampler, LightSelection, ParseLightSelectionError};
 pub use sphere::{SPHERE_INSIDE_TOLERANCE, SphereLight};

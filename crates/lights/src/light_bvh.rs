@@ -424,6 +424,50 @@ enum Place {
     Tree { path: u128, depth: u32 },
 }
 
+/// The child probabilities of the light-BVH nodes visited at one shading point (and lobe), so
+/// that the estimators' several walks there — the light sample's descent, the pmfs of the lights
+/// that BSDF rays reach, a control variate's group masses — compute each node once. Holds the
+/// first [`NodeMemo::CAPACITY`] nodes visited (the top of the tree, which every walk shares);
+/// the values are bit for bit what the walks would compute. Valid for one (point, lobe) only.
+#[derive(Clone, Copy, Debug)]
+pub struct NodeMemo {
+    len: usize,
+    nodes: [u32; NodeMemo::CAPACITY],
+    values: [Option<([f32; 2], [u32; 2])>; NodeMemo::CAPACITY],
+}
+
+impl Default for NodeMemo {
+    fn default() -> Self {
+        NodeMemo {
+            len: 0,
+            nodes: [u32::MAX; NodeMemo::CAPACITY],
+            values: [None; NodeMemo::CAPACITY],
+        }
+    }
+}
+
+impl NodeMemo {
+    /// How many nodes it remembers.
+    pub const CAPACITY: usize = 8;
+
+    #[inline]
+    fn get(&self, node: usize) -> Option<Option<([f32; 2], [usize; 2])>> {
+        let k = self.nodes[..self.len]
+            .iter()
+            .position(|&n| n as usize == node)?;
+        Some(self.values[k].map(|(p, c)| (p, [c[0] as usize, c[1] as usize])))
+    }
+
+    #[inline]
+    fn put(&mut self, node: usize, value: Option<([f32; 2], [usize; 2])>) {
+        if self.len < Self::CAPACITY {
+            self.nodes[self.len] = node as u32;
+            self.values[self.len] = value.map(|(p, c)| (p, [c[0] as u32, c[1] as u32]));
+            self.len += 1;
+        }
+    }
+}
+
 /// The light BVH of the [module documentation](self): the lights' bounds in a binary tree,
 /// one light per leaf, and the lights at infinity beside it.
 #[derive(Clone, Debug)]
@@ -597,6 +641,34 @@ impl LightBvh {
         Some(mid)
     }
 
+    /// [`LightBvh::child_probabilities`] through `memo`: computed once per node at one (shading
+    /// point, lobe), bit for bit the same. `searching` starts true for each root-to-leaf walk:
+    /// walks go down from the root and the memo forgets nothing, so once a walk reaches a node
+    /// the memo lacks, it holds none of that node's descendants either, and the rest of the walk
+    /// only adds to it.
+    #[inline(always)]
+    fn child_probabilities_memo(
+        &self,
+        node: usize,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        memo: Option<&mut NodeMemo>,
+        searching: &mut bool,
+    ) -> Option<([f32; 2], [usize; 2])> {
+        let Some(memo) = memo else {
+            return self.child_probabilities(node, sp, lobe);
+        };
+        if *searching {
+            if let Some(known) = memo.get(node) {
+                return known;
+            }
+            *searching = false;
+        }
+        let p = self.child_probabilities(node, sp, lobe);
+        memo.put(node, p);
+        p
+    }
+
     /// The probabilities `(P₀, P₁) = (I₀, I₁) / (I₀ + I₁)` of the children of interior node
     /// `node` at `sp` (None if both importances are 0), and the children's indices.
     #[inline]
@@ -631,6 +703,29 @@ impl LightBvh {
         lobe: Option<&GlossyLobe>,
         u: f32,
     ) -> Option<(usize, f32)> {
+        self.sample_lobe_in(sp, lobe, u, None)
+    }
+
+    /// [`LightBvh::sample_lobe`] with the child probabilities of the nodes it visits taken from
+    /// (and left in) `memo`, which must belong to this `sp` and `lobe`.
+    pub fn sample_lobe_memo(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        u: f32,
+        memo: &mut NodeMemo,
+    ) -> Option<(usize, f32)> {
+        self.sample_lobe_in(sp, lobe, u, Some(memo))
+    }
+
+    #[inline]
+    fn sample_lobe_in(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        u: f32,
+        mut memo: Option<&mut NodeMemo>,
+    ) -> Option<(usize, f32)> {
         if u.is_nan() {
             return None;
         }
@@ -647,6 +742,7 @@ impl LightBvh {
         u = ((u - p_inf) / (1.0 - p_inf)).min(ONE_MINUS_EPSILON);
         let mut pmf = self.p_tree;
         let mut node = 0;
+        let mut searching = true;
         loop {
             if self.nodes[node].leaf {
                 if node == 0 && self.nodes[0].bounds.importance(sp, lobe) <= 0.0 {
@@ -654,7 +750,8 @@ impl LightBvh {
                 }
                 return Some((self.nodes[node].index as usize, pmf));
             }
-            let (p, children) = self.child_probabilities(node, sp, lobe)?;
+            let (p, children) =
+                self.child_probabilities_memo(node, sp, lobe, memo.as_deref_mut(), &mut searching)?;
             let p0 = p[0] as f64;
             if u < p0 {
                 pmf *= p[0];
@@ -677,51 +774,47 @@ impl LightBvh {
     }
 
     /// `out[l] = pmf_lobe(sp, lobe, l)` for the lights `l < out.len()`, bit for bit, with the
-    /// child probabilities of the nodes their root-to-leaf paths share computed once (every path
-    /// starts at the root; the first 12 nodes visited are remembered, which covers the shared
-    /// top of the tree): what a control variate over several lights asks at every shading
-    /// point.
-    pub fn pmfs_lobe(&self, sp: &ShadingPoint, lobe: Option<&GlossyLobe>, out: &mut [f32]) {
-        type Probabilities = Option<([f32; 2], [usize; 2])>;
-        const MEMO: usize = 12;
-        let mut memo: [(usize, Probabilities); MEMO] = [(usize::MAX, None); MEMO];
-        let mut filled = 0;
-        for (index, pmf_out) in out.iter_mut().enumerate() {
-            *pmf_out = match self.place.get(index) {
-                Some(&Place::Tree { path, depth }) if depth > 0 => {
-                    let mut pmf = self.p_tree;
-                    let mut node = 0;
-                    for level in 0..depth {
-                        let known = memo[..filled].iter().find(|(n, _)| *n == node);
-                        let probabilities = match known {
-                            Some(&(_, p)) => p,
-                            None => {
-                                let p = self.child_probabilities(node, sp, lobe);
-                                if filled < MEMO {
-                                    memo[filled] = (node, p);
-                                    filled += 1;
-                                }
-                                p
-                            }
-                        };
-                        let Some((p, children)) = probabilities else {
-                            pmf = 0.0;
-                            break;
-                        };
-                        let k = ((path >> level) & 1) as usize;
-                        pmf *= p[k];
-                        node = children[k];
-                    }
-                    pmf
-                }
-                _ => self.pmf_lobe(sp, lobe, index),
-            };
+    /// child probabilities of the nodes their root-to-leaf paths share computed once, through
+    /// `memo` (every path starts at the root): what a control variate over several lights asks at
+    /// every shading point.
+    pub fn pmfs_lobe(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        out: &mut [f32],
+        memo: &mut NodeMemo,
+    ) {
+        for (index, pmf) in out.iter_mut().enumerate() {
+            *pmf = self.pmf_lobe_memo(sp, lobe, index, memo);
         }
     }
 
     /// The probability that [`LightBvh::sample_lobe`] returns `index` at `sp` with `lobe`, bit
     /// for bit the pmf it returns with it.
     pub fn pmf_lobe(&self, sp: &ShadingPoint, lobe: Option<&GlossyLobe>, index: usize) -> f32 {
+        self.pmf_lobe_in(sp, lobe, index, None)
+    }
+
+    /// [`LightBvh::pmf_lobe`] with the child probabilities of the nodes on the way taken from
+    /// (and left in) `memo`, which must belong to this `sp` and `lobe`.
+    pub fn pmf_lobe_memo(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        index: usize,
+        memo: &mut NodeMemo,
+    ) -> f32 {
+        self.pmf_lobe_in(sp, lobe, index, Some(memo))
+    }
+
+    #[inline]
+    fn pmf_lobe_in(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        index: usize,
+        mut memo: Option<&mut NodeMemo>,
+    ) -> f32 {
         match self.place.get(index) {
             None | Some(Place::None) => 0.0,
             Some(Place::Infinite) => self.p_infinite / self.infinite.len() as f32,
@@ -735,8 +828,12 @@ impl LightBvh {
                 }
                 let mut pmf = self.p_tree;
                 let mut node = 0;
+                let mut searching = true;
                 for level in 0..depth {
-                    let Some((p, children)) = self.child_probabilities(node, sp, lobe) else {
+                    let memo = memo.as_deref_mut();
+                    let Some((p, children)) =
+                        self.child_probabilities_memo(node, sp, lobe, memo, &mut searching)
+                    else {
                         return 0.0;
                     };
                     let k = ((path >> level) & 1) as usize;

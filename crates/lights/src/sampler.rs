@@ -1,6 +1,6 @@
 //! Choosing one light among many.
 
-use crate::light_bvh::{GlossyLobe, LightBvh};
+use crate::light_bvh::{GlossyLobe, LightBvh, NodeMemo};
 use crate::{Light, ShadingPoint};
 use std::fmt;
 use std::str::FromStr;
@@ -258,14 +258,39 @@ impl LightSampler {
         }
     }
 
-    /// `out[l] = pmf_at_lobe(sp, lobe, l)` for the lights `l < out.len()` (0 beyond the last
-    /// light), bit for bit; the light BVH walks the nodes their paths share once.
+    /// [`LightSampler::sample_at_lobe`] sharing the light BVH's node computations at `sp` and
+    /// `lobe` through `memo` ([`NodeMemo`]); bit for bit the same result.
     #[inline]
-    pub fn pmfs_at_lobe(&self, sp: &ShadingPoint, lobe: Option<&GlossyLobe>, out: &mut [f32]) {
+    pub fn sample_at_lobe_memo(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        u: f32,
+        memo: &mut NodeMemo,
+    ) -> Option<(usize, f32)> {
         match &self.kind {
             Kind::Bvh {
                 bvh, bsdf_aware, ..
-            } => bvh.pmfs_lobe(sp, if *bsdf_aware { lobe } else { None }, out),
+            } => bvh.sample_lobe_memo(sp, if *bsdf_aware { lobe } else { None }, u, memo),
+            _ => self.sample(u),
+        }
+    }
+
+    /// `out[l] = pmf_at_lobe(sp, lobe, l)` for the lights `l < out.len()` (0 beyond the last
+    /// light), bit for bit; the light BVH computes the nodes their paths share once, through
+    /// `memo` ([`NodeMemo`], which must belong to this `sp` and `lobe`).
+    #[inline]
+    pub fn pmfs_at_lobe(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        out: &mut [f32],
+        memo: &mut NodeMemo,
+    ) {
+        match &self.kind {
+            Kind::Bvh {
+                bvh, bsdf_aware, ..
+            } => bvh.pmfs_lobe(sp, if *bsdf_aware { lobe } else { None }, out, memo),
             _ => {
                 for (l, p) in out.iter_mut().enumerate() {
                     *p = self.pmf(l);
@@ -282,6 +307,24 @@ impl LightSampler {
             Kind::Bvh {
                 bvh, bsdf_aware, ..
             } => bvh.pmf_lobe(sp, if *bsdf_aware { lobe } else { None }, index),
+            _ => self.pmf(index),
+        }
+    }
+
+    /// [`LightSampler::pmf_at_lobe`] sharing the light BVH's node computations at `sp` and
+    /// `lobe` through `memo` ([`NodeMemo`]); bit for bit the same result.
+    #[inline]
+    pub fn pmf_at_lobe_memo(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        index: usize,
+        memo: &mut NodeMemo,
+    ) -> f32 {
+        match &self.kind {
+            Kind::Bvh {
+                bvh, bsdf_aware, ..
+            } => bvh.pmf_lobe_memo(sp, if *bsdf_aware { lobe } else { None }, index, memo),
             _ => self.pmf(index),
         }
     }

@@ -20,7 +20,7 @@ mod common;
 use common::pdf_of;
 use glam::Vec3;
 use veach_lights::{
-    ConstantEnvironment, DirectionalLight, GlossyLobe, Light, LightBounds, LightSampler,
+    ConstantEnvironment, DirectionalLight, GlossyLobe, Light, LightBounds, LightSampler, NodeMemo,
     PointLight, ShadingPoint, SphereLight, SpotLight, TriangleLight, TriangleSampling,
 };
 use veach_sampling::Pcg32;
@@ -563,7 +563,8 @@ fn uniform_and_power_ignore_the_point() {
 
 /// `pmfs_at_lobe` (several lights' pmfs, the nodes their paths share walked once) is
 /// `pmf_at_lobe` of each light bit for bit, with and without a lobe, for every selection kind,
-/// and 0 beyond the last light.
+/// and 0 beyond the last light; and a [`NodeMemo`] shared by light draws and pmfs at one point
+/// (what the estimators do) changes no draw and no pmf.
 #[test]
 fn pmfs_of_several_lights_are_each_lights_pmf() {
     let lights = many_lights();
@@ -584,11 +585,23 @@ fn pmfs_of_several_lights_are_each_lights_pmf() {
                 glam::Vec2::splat(0.1),
             );
             for lobe in [None, ward.as_ref()] {
+                let mut memo = NodeMemo::default();
+                let mut r = Pcg32::new(7, 11);
+                for _ in 0..16 {
+                    let u = r.next_f32();
+                    let shared = sampler.sample_at_lobe_memo(&sp, lobe, u, &mut memo);
+                    let alone = sampler.sample_at_lobe(&sp, lobe, u);
+                    let bits = |s: Option<(usize, f32)>| s.map(|(l, p)| (l, p.to_bits()));
+                    assert_eq!(bits(shared), bits(alone), "{name}: draw at u = {u}");
+                }
                 let mut all = vec![f32::NAN; n + 3];
-                sampler.pmfs_at_lobe(&sp, lobe, &mut all);
+                sampler.pmfs_at_lobe(&sp, lobe, &mut all, &mut memo);
                 for (i, p) in all.iter().enumerate() {
                     let one = if i < n {
-                        sampler.pmf_at_lobe(&sp, lobe, i)
+                        let alone = sampler.pmf_at_lobe(&sp, lobe, i);
+                        let shared = sampler.pmf_at_lobe_memo(&sp, lobe, i, &mut memo);
+                        assert_eq!(shared.to_bits(), alone.to_bits(), "{name}: light {i}");
+                        alone
                     } else {
                         0.0
                     };
