@@ -8,7 +8,7 @@
 //! ```
 //!
 //! Rows: `parking-lot`, `parking-lot 256 spp`, `veach-mis-tess`, `veach-mis-tess 256 spp`, `veach-mis`, `veach-mis
-//! optimal` (`--rows=` takes a comma-separated list of them). The full run took ~12 min on 2
+//! optimal`, `veach-mis-tess optimal` (`--rows=` takes a comma-separated list of them). The full run took ~12 min on 2
 //! loaded cores, about 4 of them the six references (cached afterwards); `--quick` renders
 //! smaller images against 256-spp references.
 //!
@@ -23,9 +23,10 @@
 //!   heavy-tailed (power selection's relMSE of one render *grows* from 256 to 1024 spp, seed 5:
 //!   0.22 → 0.30), so that 16-spp renders mostly miss the rare huge samples and their median
 //!   flatters the estimator with the heavier tail;
-//! * `veach-mis` optimal: MIS balance 1 + 1 against optimal MIS 1 + 1 with a control variate
-//!   per light and α cross-fitted over folds of the pixel's samples (`--mis optimal`), both with the independent sampler (which optimal MIS
-//!   always uses) and BVH selection.
+//! * `veach-mis` optimal and `veach-mis-tess` optimal: MIS balance 1 + 1 against optimal MIS
+//!   1 + 1 with a control variate per light group and α cross-fitted over folds of the pixel's
+//!   samples (`--mis optimal`), both with the independent sampler (which optimal MIS always
+//!   uses) and BVH selection.
 //!
 //! For every seed `1 ..= seeds` each arm renders one image at `spp` (arms interleaved within a
 //! seed, so load drifts hit both alike), and its relMSE (the formula of
@@ -117,6 +118,28 @@ fn selection_arms() -> Vec<Arm> {
     ]
 }
 
+/// Balance 1 + 1 against optimal MIS 1 + 1, both with BVH selection and the independent
+/// sampler (which optimal MIS always uses).
+fn optimal_arms() -> Vec<Arm> {
+    vec![
+        Arm {
+            name: "balance",
+            selection: LightSelection::Bvh,
+            strategy: BALANCE_1_1,
+            sampler: SamplerKind::Independent,
+        },
+        Arm {
+            name: "optimal",
+            selection: LightSelection::Bvh,
+            strategy: Strategy::Optimal {
+                light_samples: 1,
+                bsdf_samples: 1,
+            },
+            sampler: SamplerKind::Independent,
+        },
+    ]
+}
+
 /// The rows and seed count of a run.
 pub fn rows(quick: bool) -> (Vec<Row>, u32) {
     let (tess, lot, mis, ref_spp) = if quick {
@@ -172,23 +195,15 @@ pub fn rows(quick: bool) -> (Vec<Row>, u32) {
             size: mis,
             spp: 64,
             ref_spp,
-            arms: vec![
-                Arm {
-                    name: "balance",
-                    selection: LightSelection::Bvh,
-                    strategy: BALANCE_1_1,
-                    sampler: SamplerKind::Independent,
-                },
-                Arm {
-                    name: "optimal",
-                    selection: LightSelection::Bvh,
-                    strategy: Strategy::Optimal {
-                        light_samples: 1,
-                        bsdf_samples: 1,
-                    },
-                    sampler: SamplerKind::Independent,
-                },
-            ],
+            arms: optimal_arms(),
+        },
+        Row {
+            id: "veach-mis-tess optimal",
+            path: "assets/veach-mis-tess/scene.toml",
+            size: tess,
+            spp: 64,
+            ref_spp,
+            arms: optimal_arms(),
         },
     ];
     (rows, seeds)

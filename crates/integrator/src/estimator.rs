@@ -5,8 +5,9 @@ use crate::optimal::MisMoments;
 use crate::scene::DirectScene;
 use crate::shading::ShadingContext;
 use crate::technique::{
-    Densities, PerTechnique, Technique, bsdf_technique_sample, bsdf_technique_sample_in,
-    light_group_masses_in, light_technique_draw_in, light_technique_sample,
+    Densities, PerTechnique, Technique, atom_group, bsdf_technique_sample,
+    bsdf_technique_sample_in, light_group_masses_in, light_technique_draw_in,
+    light_technique_sample,
 };
 use crate::weight::MisWeight;
 use glam::Vec3;
@@ -101,17 +102,19 @@ impl<W: MisWeight> DirectLighting<W> {
                 memo.as_deref_mut(),
             ) {
                 Ok(s) => s,
-                Err(chosen) => {
+                Err(drawn) => {
                     if W::NEEDS_ZERO_SAMPLES {
-                        // An atom of the light technique (density only under it, f = 0).
+                        // An atom of the light technique (density only under it, f = 0), in
+                        // the light group of its draw.
+                        let memo = memo.as_deref_mut().expect("kept for the optimal weight");
+                        let group = atom_group(scene, sc, drawn, memo);
                         let atom = Densities {
                             light: LightPdf::Delta,
                             bsdf: PdfSolidAngle(0.0),
                         };
                         let (t, z) = (Technique::Light, Vec3::ZERO);
-                        out.weighted.light +=
-                            self.weight.contribution_from(t, chosen, z, &atom, &n);
-                        out.moments.add_sample(t, chosen, z, &atom, &n, groups);
+                        out.weighted.light += self.weight.contribution_from(t, group, z, &atom, &n);
+                        out.moments.add_sample(t, group, z, &atom, &n, groups);
                     }
                     continue;
                 }
@@ -121,14 +124,19 @@ impl<W: MisWeight> DirectLighting<W> {
             }
             // Equal to `s.densities` wherever `value` ≠ 0.
             let d = s.shared_domain_densities();
-            let emitter = Some(s.light as u32);
+            // Only a control variate over light groups needs the sample's group.
+            let group = if W::NEEDS_ZERO_SAMPLES {
+                scene.light_sampler().light_group(s.light)
+            } else {
+                None
+            };
             out.weighted.light +=
                 self.weight
-                    .contribution_from(Technique::Light, emitter, s.value, &d, &n);
+                    .contribution_from(Technique::Light, group, s.value, &d, &n);
             out.unweighted.light += s.value / n.light;
             if W::NEEDS_ZERO_SAMPLES {
                 out.moments
-                    .add_sample(Technique::Light, emitter, s.value, &d, &n, groups);
+                    .add_sample(Technique::Light, group, s.value, &d, &n, groups);
             }
         }
 
@@ -151,13 +159,19 @@ impl<W: MisWeight> DirectLighting<W> {
                 continue;
             }
             let d = s.densities;
+            let group = if W::NEEDS_ZERO_SAMPLES {
+                let sampler = scene.light_sampler();
+                s.emitter.and_then(|l| sampler.light_group(l as usize))
+            } else {
+                None
+            };
             out.weighted.bsdf +=
                 self.weight
-                    .contribution_from(Technique::Bsdf, s.emitter, s.value, &d, &n);
+                    .contribution_from(Technique::Bsdf, group, s.value, &d, &n);
             out.unweighted.bsdf += s.value / n.bsdf;
             if W::NEEDS_ZERO_SAMPLES {
                 out.moments
-                    .add_sample(Technique::Bsdf, s.emitter, s.value, &d, &n, groups);
+                    .add_sample(Technique::Bsdf, group, s.value, &d, &n, groups);
             }
         }
         out.radiance = out.weighted.light + out.weighted.bsdf;

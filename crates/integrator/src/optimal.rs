@@ -26,13 +26,17 @@
 //! the techniques' densities: any functions `g_G` with known integrals over the domain where
 //! `Σ nₖ pₖ > 0` keep `F = Σ_G α_G ∫g_G + Σᵢ Σⱼ (f − Σ_G α_G g_G)(Xᵢⱼ) / Σₖ nₖ pₖ(Xᵢⱼ)` unbiased,
 //! and the normal equations above, with `g` for p, give its least-variance α. veach splits
-//! p_L into [`LIGHT_GROUPS`] groups: `g_G = p_L · 1[the sample's light is in G]`, lights
-//! `0 … G − 2` one group each and the last group everything else (the other lights, and the
-//! light technique's "no light" draw); `∫ g_G = P_G(x)`, the probability that the selection
-//! falls in G, is evaluated at each shading point from the selection pmfs
-//! ([`crate::light_group_masses`]). The reason is the integrand: on the lecture's plates f is
-//! one light's cone times the BSDF lobe, which `α_L p_L` (all lights at once, in the ratio of
-//! their selection pmfs) cannot follow but `α_l P(l) p_l` per light can. One group
+//! p_L into [`LIGHT_GROUPS`] groups: `g_G = p_L · 1[the sample's draw is in G]`, groups
+//! `0 … G − 2` the light sampler's groups ([`veach_lights::LightSampler::light_group`]) and the
+//! last group everything else (the other groups, lights of no group, and the light technique's
+//! "no light" draw). With the light BVH the groups are its top
+//! [clusters](veach_lights::LightBvh#clusters), subtrees cut by power (on the lecture's scene
+//! the four lights, on its tessellated twin the four spheres of 1280 triangles each); with power and
+//! uniform selection they are lights `0 … G − 2`. `∫ g_G = P_G(x)`, the probability that the
+//! draw falls in G, is evaluated at each shading point ([`crate::light_group_masses`]). The
+//! reason is the integrand: on the lecture's plates f is one light's cone times the BSDF lobe,
+//! which `α_L p_L` (all lights at once, in the ratio of their selection pmfs) cannot follow but
+//! `α_l P(l) p_l` per light can. One group
 //! ([`OptimalWeight::two_techniques`]) is the paper's form. The densities p_L of the techniques
 //! are sums of basis functions, so at the optimum the residual has zero mean under each
 //! technique and α = A⁻¹ b is still the least-variance choice.
@@ -44,7 +48,8 @@
 //! BSDF sample (its α carried by its own samples: Σⱼ α_B/n_B = α_B), where G is the group of
 //! the light whose density term the sample has, `r_G = g_G / s`, `r_B = p_B / s`,
 //! `g = f / s`, `s = Σⱼ nⱼ pⱼ`. An atom of the light technique — a delta light's sample, or a
-//! draw that chose light l and got no point from it, or chose no light — has `r_G = 1/n_L`,
+//! draw that chose light l and got no point from it, or chose no light (in the group of the
+//! draw: the light BVH's cluster whose node it passed) — has `r_G = 1/n_L`,
 //! `r_B = 0`, `g = value/n_L`: it contributes `value/n_L − α_G/n_L`. The estimates of A and b are
 //! sums of `r r` and `g r` over the samples ([`MisMoments`]): ∫ h ≈ Σᵢⱼ h(Xᵢⱼ) / Σₖ nₖ pₖ(Xᵢⱼ)
 //! is the balance estimator of ∫ h. A shading point that cannot reflect toward the viewer, and
@@ -97,12 +102,14 @@ pub const LIGHT_GROUPS: usize = 4;
 pub const BASIS: usize = LIGHT_GROUPS + 1;
 /// The BSDF technique's slot in the basis.
 const BSDF: usize = LIGHT_GROUPS;
-/// The light group of a sample whose light-technique density is light `emitter`'s term (the
-/// last group for `None`, the light technique's "no light" draw) among `groups` groups.
+/// Where a sample of the light sampler's group `group` ([`veach_lights::LightSampler::light_group`]
+/// of the light whose density term the sample has) goes among `groups` groups: groups
+/// `0 … groups − 2` stay, the rest and `None` (no group, or the light technique's "no light"
+/// draw) go to the last.
 #[inline]
-pub fn light_group(emitter: Option<u32>, groups: u32) -> usize {
+pub fn light_group(group: Option<u32>, groups: u32) -> usize {
     let last = (groups.clamp(1, LIGHT_GROUPS as u32) - 1) as usize;
-    emitter.map_or(last, |l| (l as usize).min(last))
+    group.map_or(last, |g| (g as usize).min(last))
 }
 
 /// One sample in the basis: its light group, `r_G = g_G / s` (its light group's density over
@@ -113,13 +120,13 @@ pub fn light_group(emitter: Option<u32>, groups: u32) -> usize {
 #[inline]
 fn ratios(
     t: Technique,
-    emitter: Option<u32>,
+    group: Option<u32>,
     value: Vec3,
     d: &Densities,
     n: &PerTechnique<f32>,
     groups: u32,
 ) -> Option<(usize, f32, f32, Vec3)> {
-    let group = light_group(emitter, groups);
+    let group = light_group(group, groups);
     match d.light {
         LightPdf::Delta => {
             // An atom of the light technique (the BSDF technique cannot draw it): g_G = s/n_L.
@@ -221,13 +228,13 @@ impl MisWeight for OptimalWeight {
     fn contribution_from(
         &self,
         technique: Technique,
-        emitter: Option<u32>,
+        group: Option<u32>,
         value: Vec3,
         densities: &Densities,
         n: &PerTechnique<f32>,
     ) -> Vec3 {
         let Some((group, r_g, r_b, g)) =
-            ratios(technique, emitter, value, densities, n, self.light_groups)
+            ratios(technique, group, value, densities, n, self.light_groups)
         else {
             return Vec3::ZERO;
         };
@@ -289,19 +296,19 @@ impl MisMoments {
         }
     }
 
-    /// Adds one sample drawn by `t` (the light `emitter` whose density term p_L is, value,
-    /// shared-domain densities, counts `n`) with `groups` light groups.
+    /// Adds one sample drawn by `t` (the light sampler's group of the light whose density term
+    /// p_L is, value, shared-domain densities, counts `n`) with `groups` light groups.
     #[inline]
     pub fn add_sample(
         &mut self,
         t: Technique,
-        emitter: Option<u32>,
+        group: Option<u32>,
         value: Vec3,
         densities: &Densities,
         n: &PerTechnique<f32>,
         groups: u32,
     ) {
-        if let Some((group, r_g, r_b, g)) = ratios(t, emitter, value, densities, n, groups) {
+        if let Some((group, r_g, r_b, g)) = ratios(t, group, value, densities, n, groups) {
             let (r_g, r_b, g) = (r_g as f64, r_b as f64, g.as_dvec3());
             self.a_group[group] += r_g * r_g;
             self.a_group_bsdf[group] += r_g * r_b;

@@ -191,7 +191,34 @@ pub fn light_technique_draw<S: DirectScene, R: Sampler>(
     j: u32,
     n: u32,
 ) -> Result<LightTechniqueSample, Option<u32>> {
-    light_technique_draw_in(scene, sc, sampler, j, n, None)
+    light_technique_draw_in(scene, sc, sampler, j, n, None).map_err(|atom| atom.light)
+}
+
+/// A light-technique draw that gave no sample: the light it chose (`None`: none), and the
+/// uniform number that chose it, from which the light sampler tells the draw's light group.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LightAtom {
+    pub light: Option<u32>,
+    pub u_select: f32,
+}
+
+/// The light group ([`veach_lights::LightSampler::light_group`]) of a light-technique atom
+/// drawn at `sc`, with the light sampler's node computations shared through `memo`.
+#[inline]
+pub(crate) fn atom_group<S: DirectScene>(
+    scene: &S,
+    sc: &ShadingContext,
+    atom: LightAtom,
+    memo: &mut NodeMemo,
+) -> Option<u32> {
+    let sampler = scene.light_sampler();
+    match atom.light {
+        Some(l) => sampler.light_group(l as usize),
+        None => {
+            let lobe = selection_lobe(scene, sc);
+            sampler.group_of_draw_at_lobe(&sc.shading_point(), lobe.as_ref(), atom.u_select, memo)
+        }
+    }
 }
 
 /// [`light_technique_draw`], the light BVH's node computations at `sc` shared through `memo`
@@ -206,8 +233,9 @@ pub(crate) fn light_technique_draw_in<S: DirectScene, R: Sampler>(
     j: u32,
     n: u32,
     memo: Option<&mut NodeMemo>,
-) -> Result<LightTechniqueSample, Option<u32>> {
+) -> Result<LightTechniqueSample, LightAtom> {
     let u_select = sampler.sample_1d(Draw::new(dims::LIGHT_SELECT, j, n));
+    let atom = |light| LightAtom { light, u_select };
     let sp = sc.shading_point();
     let lobe = selection_lobe(scene, sc);
     let selection = scene.light_sampler();
@@ -215,10 +243,10 @@ pub(crate) fn light_technique_draw_in<S: DirectScene, R: Sampler>(
         Some(memo) => selection.sample_at_lobe_memo(&sp, lobe.as_ref(), u_select, memo),
         None => selection.sample_at_lobe(&sp, lobe.as_ref(), u_select),
     }
-    .ok_or(None)?;
+    .ok_or(atom(None))?;
     let u = sampler.sample_2d(Draw::new(dims::LIGHT_POINT, j, n));
     let light = &scene.lights()[index];
-    let ls = light.sample_li(&sp, u).ok_or(Some(index as u32))?;
+    let ls = light.sample_li(&sp, u).ok_or(atom(Some(index as u32)))?;
     let (f_cos, wi_local) = sc.f_cos(ls.wi);
     let p_b = sc.bsdf.pdf(sc.wo_local(), wi_local);
     let light_pdf = match ls.pdf {
@@ -272,10 +300,11 @@ fn selection_lobe<S: DirectScene>(scene: &S, sc: &ShadingContext) -> Option<Glos
 }
 
 /// `P_G(x)` for the light groups of a control variate ([`crate::optimal::light_group`]): the
-/// probability that the light technique's draw at `sc` chooses a light of group G, for
-/// `groups` groups; the last group takes what the others leave (its lights and the "no light"
-/// draw), so the masses sum to 1. Groups `0 … groups − 2` are lights `0 … groups − 2`, whose
-/// selection pmfs at `sc` this evaluates.
+/// probability that the light technique's draw at `sc` falls in group G, for `groups` groups.
+/// Groups `0 … groups − 2` are the light sampler's ([`veach_lights::LightSampler::light_group`]:
+/// the light BVH's clusters, else lights `0 … groups − 2`), whose masses at `sc` this evaluates;
+/// the last group takes what the others leave (its lights, the lights of no group and the
+/// draws of no light), so the masses sum to 1.
 #[inline]
 pub fn light_group_masses<S: DirectScene>(
     scene: &S,
@@ -298,11 +327,10 @@ pub(crate) fn light_group_masses_in<S: DirectScene>(
     let last = light_group(None, groups);
     if last > 0 {
         let lobe = selection_lobe(scene, sc);
-        let n = last.min(scene.lights().len());
-        scene.light_sampler().pmfs_at_lobe(
+        scene.light_sampler().group_masses_at_lobe(
             &sc.shading_point(),
             lobe.as_ref(),
-            &mut masses[..n],
+            &mut masses[..last],
             memo,
         );
     }

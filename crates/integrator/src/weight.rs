@@ -66,19 +66,20 @@ pub trait MisWeight: Copy + Send + Sync {
         0
     }
 
-    /// [`MisWeight::contribution`] of a sample whose light-technique density p_L is light
-    /// `emitter`'s term of the mixture `Σₗ P(l) pₗ` (`None`: no light's, or the light technique's
-    /// "no light" draw). Only a control variate over light groups needs the light.
+    /// [`MisWeight::contribution`] of a sample whose light-technique density p_L is the term of
+    /// light group `group` in the mixture `Σₗ P(l) pₗ` (the light sampler's
+    /// [`veach_lights::LightSampler::light_group`] of its light; `None`: no group's, or the light
+    /// technique's "no light" draw). Only a control variate over light groups needs the group.
     #[inline]
     fn contribution_from(
         &self,
         technique: Technique,
-        emitter: Option<u32>,
+        group: Option<u32>,
         value: Vec3,
         densities: &Densities,
         n: &PerTechnique<f32>,
     ) -> Vec3 {
-        let _ = emitter;
+        let _ = group;
         self.contribution(technique, value, densities, n)
     }
 

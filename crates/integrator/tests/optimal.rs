@@ -22,7 +22,7 @@ use veach_sampling::{IndependentSampler, PdfSolidAngle, Sampler, SamplerKind};
 
 const RHO: f32 = 0.5;
 /// Every z-test of this file, for the Šidák correction.
-const COMPARISONS: usize = 17;
+const COMPARISONS: usize = 20;
 const SPP: u32 = 40_000;
 
 fn plane_scene() -> TestScene {
@@ -134,6 +134,39 @@ fn seven_lights_scene(bvh: bool) -> (TestScene, f64) {
     if bvh {
         scene.sampler = veach_lights::LightSampler::bvh(&scene.lights).unwrap();
     }
+    (scene, RHO as f64 / pi * e)
+}
+
+/// Four sphere lights over the origin and, toward −y, a bright pair of small one-sided
+/// triangles that face away from the origin (their normals 100° from the direction toward it,
+/// 90° apart around it) but whose union cone does not. Under the light BVH the pair's node has
+/// importance > 0 at the origin and both its children 0: a draw that reaches it chooses no
+/// light, an atom of the pair's cluster (checked in the test), which a control variate that
+/// put it in the last group would get wrong. The pair lights nothing: ρ/π Σ E of the spheres.
+fn dead_end_scene() -> (TestScene, f64) {
+    let mut scene = plane_scene();
+    let pi = std::f64::consts::PI;
+    let mut e = 0.0;
+    for (x, y) in [(-1.5, 0.5), (1.5, 0.5), (-1.5, 2.5), (1.5, 2.5)] {
+        let (c, r, le) = (Vec3::new(x, y, 2.0), 0.2f32, 20.0f32);
+        scene.add_sphere_light(c, r, Vec3::splat(le));
+        let d = c.as_dvec3().length();
+        e += pi * le as f64 * (r as f64 / d).powi(2) * (c.z as f64 / d);
+    }
+    let at = Vec3::new(0.0, -2.0, 1.5);
+    let toward_origin = -at.normalize();
+    let (a, b) = toward_origin.any_orthonormal_pair();
+    let (s, c) = 100f32.to_radians().sin_cos();
+    for (k, (sa, ca)) in [(0.0f32, 1.0f32), (1.0, 0.0)].into_iter().enumerate() {
+        let n = c * toward_origin + s * (ca * a + sa * b);
+        let (t, u) = n.any_orthonormal_pair();
+        let v0 = at + Vec3::X * (0.3 * k as f32);
+        // (v₁ − v₀) × (v₂ − v₀) = 0.01 t × u = 0.01 n.
+        let v = [v0, v0 + 0.1 * t, v0 + 0.1 * u];
+        scene.add_triangle_light(v, Vec3::splat(1800.0), TriangleSampling::SolidAngle);
+    }
+    let mut scene = scene.finish();
+    scene.sampler = veach_lights::LightSampler::bvh(&scene.lights).unwrap();
     (scene, RHO as f64 / pi * e)
 }
 
@@ -269,6 +302,35 @@ fn optimal_mis_is_unbiased_over_light_groups_with_atoms_and_point_dependent_pmfs
         };
         check_unbiased(name, &scene, Vec3::new(2.0, 3.0, 3.0), exact, seed);
     }
+}
+
+#[test]
+fn optimal_mis_is_unbiased_where_light_bvh_draws_stop_inside_a_cluster() {
+    let (scene, exact) = dead_end_scene();
+    // The premise: at the origin some draws stop inside a cluster that is not the last group.
+    let origin = veach_lights::ShadingPoint {
+        p: Vec3::ZERO,
+        n: Vec3::Z,
+    };
+    let mut memo = veach_lights::NodeMemo::default();
+    let draws = 1 << 16;
+    let stopped = (0..draws)
+        .filter(|&i| {
+            let u = (i as f32 + 0.5) / draws as f32;
+            let group = scene
+                .sampler
+                .group_of_draw_at_lobe(&origin, None, u, &mut memo);
+            scene.sampler.sample_at(&origin, u).is_none()
+                && group.is_some_and(|g| (g as usize) < LIGHT_GROUPS - 1)
+        })
+        .count();
+    let fraction = stopped as f64 / draws as f64;
+    assert!(
+        fraction > 0.05,
+        "only {fraction} of the draws stop inside a cluster"
+    );
+    println!("dead end: {fraction:.3} of the light draws stop inside a cluster");
+    check_unbiased("dead end", &scene, Vec3::new(2.0, 3.0, 3.0), exact, 61);
 }
 
 #[test]

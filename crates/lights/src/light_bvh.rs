@@ -45,6 +45,18 @@
 //! [`LightBvh::sample`] accumulates it, from the path (a bit per level) recorded at build
 //! time: the two agree bit for bit, which the BSDF technique's MIS weight relies on. A root
 //! that is a single light is returned only where its importance is positive.
+//!
+//! ## Clusters
+//! The top of the tree is cut into at most [`LightBvh::CLUSTERS`] subtrees, the *clusters*:
+//! starting from the root, the interior node of greatest power in the cut is replaced by its
+//! two children until the cut holds `CLUSTERS` nodes or only leaves. Every light in the tree
+//! lies in exactly one cluster ([`LightBvh::cluster`]). The probability that a draw passes
+//! cluster node c is the product of the child probabilities on the way to c,
+//! `P_c(x) = (1 − p_∞) · Π P_{child taken}` ([`LightBvh::cluster_masses_lobe`]); it is the sum of
+//! the pmfs of c's lights plus the probability of the draws that end below c in two children of
+//! importance 0, which [`LightBvh::cluster_of_draw_lobe`] assigns to c. A control variate per
+//! cluster (optimal MIS) needs exactly that: a partition of the draws with known masses. On
+//! four sphere emitters tessellated into 5120 triangles the four clusters are the spheres.
 
 use crate::{Light, ShadingPoint};
 use glam::Vec3;
@@ -412,6 +424,24 @@ struct Node {
     leaf: bool,
 }
 
+/// A node of the clusters' cut, and how the descent reaches it (as [`Place::Tree`]).
+#[derive(Clone, Copy, Debug)]
+struct Cluster {
+    node: u32,
+    path: u128,
+    depth: u32,
+}
+
+/// Where a descent of the tree ends.
+enum Walk {
+    /// At a light, with its pmf.
+    Light(usize, f32),
+    /// At the node of cluster k (a descent asked to stop there).
+    Cluster(usize),
+    /// Nowhere: a node whose children both have importance 0, or a root light of importance 0.
+    Dead,
+}
+
 /// Where a light is found by the sampler.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Place {
@@ -475,6 +505,11 @@ pub struct LightBvh {
     nodes: Vec<Node>,
     infinite: Vec<u32>,
     place: Vec<Place>,
+    /// The cut of the [clusters](self#clusters): node, path and depth of each.
+    clusters: Vec<Cluster>,
+    /// Per light, its cluster (`u8::MAX`: none, for lights at infinity and lights never
+    /// chosen).
+    light_cluster: Vec<u8>,
     /// p_∞, and 1 − p_∞, in f32 as every pmf is built from them.
     p_infinite: f32,
     p_tree: f32,
@@ -516,13 +551,79 @@ impl LightBvh {
             nodes: Vec::with_capacity(2 * items.len()),
             infinite,
             place,
+            clusters: Vec::new(),
+            light_cluster: Vec::new(),
             p_infinite,
             p_tree: 1.0 - p_infinite,
         };
         if !items.is_empty() {
             bvh.build(&mut items, 0, 0);
+            bvh.cut_clusters();
         }
         Some(bvh)
+    }
+
+    /// How many clusters the top of the tree is cut into, at most.
+    pub const CLUSTERS: usize = 4;
+
+    /// The [clusters](self#clusters)' cut: the interior node of greatest power (the first of
+    /// equals) replaced by its children until there are [`LightBvh::CLUSTERS`] or only leaves;
+    /// then each light's cluster.
+    fn cut_clusters(&mut self) {
+        let mut cut = vec![Cluster {
+            node: 0,
+            path: 0,
+            depth: 0,
+        }];
+        while cut.len() < Self::CLUSTERS {
+            let power = |c: &Cluster| self.nodes[c.node as usize].bounds.power;
+            let widest = cut
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| !self.nodes[c.node as usize].leaf)
+                .max_by(|(i, a), (j, b)| power(a).total_cmp(&power(b)).then(j.cmp(i)));
+            let Some((k, &c)) = widest else { break };
+            let second = Cluster {
+                node: self.nodes[c.node as usize].index,
+                path: c.path | (1u128 << c.depth),
+                depth: c.depth + 1,
+            };
+            cut[k] = Cluster {
+                node: c.node + 1,
+                path: c.path,
+                depth: c.depth + 1,
+            };
+            cut.insert(k + 1, second);
+        }
+        self.light_cluster = self
+            .place
+            .iter()
+            .map(|place| match *place {
+                Place::Tree { path, depth } => cut
+                    .iter()
+                    .position(|c| {
+                        let mask = (1u128 << c.depth) - 1;
+                        c.depth <= depth && path & mask == c.path
+                    })
+                    .map_or(u8::MAX, |k| k as u8),
+                _ => u8::MAX,
+            })
+            .collect();
+        self.clusters = cut;
+    }
+
+    /// The number of [clusters](self#clusters) (0 without a tree: only lights at infinity).
+    pub fn cluster_count(&self) -> usize {
+        self.clusters.len()
+    }
+
+    /// The [cluster](self#clusters) of light `index`; `None` for a light at infinity, a light
+    /// never chosen, and out of range.
+    pub fn cluster(&self, index: usize) -> Option<usize> {
+        match self.light_cluster.get(index) {
+            Some(&k) if k != u8::MAX => Some(k as usize),
+            _ => None,
+        }
     }
 
     /// The number of lights the sampler was built over (including those never chosen).
@@ -724,34 +825,81 @@ impl LightBvh {
         sp: &ShadingPoint,
         lobe: Option<&GlossyLobe>,
         u: f32,
-        mut memo: Option<&mut NodeMemo>,
+        memo: Option<&mut NodeMemo>,
     ) -> Option<(usize, f32)> {
+        match self.descend(sp, lobe, u, memo, false) {
+            Walk::Light(index, pmf) => Some((index, pmf)),
+            Walk::Cluster(_) | Walk::Dead => None,
+        }
+    }
+
+    /// The [cluster](self#clusters) that the draw of `u` at `sp` with `lobe` falls in: the
+    /// cluster of the light [`LightBvh::sample_lobe`] returns, or, for a draw that returns no
+    /// light, the cluster whose node it passed before two children of importance 0 stopped it.
+    /// `None` for a light at infinity, a draw stopped above every cluster, and a NaN `u`. The
+    /// child probabilities come from (and stay in) `memo`, which must belong to `sp` and `lobe`.
+    pub fn cluster_of_draw_lobe(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        u: f32,
+        memo: &mut NodeMemo,
+    ) -> Option<usize> {
+        match self.descend(sp, lobe, u, Some(memo), true) {
+            Walk::Cluster(k) => Some(k),
+            Walk::Light(..) | Walk::Dead => None,
+        }
+    }
+
+    /// The descent of the [module documentation](self) for `u`; with `to_cluster`, it stops at
+    /// the first cluster node it reaches (a root light of importance 0 is still `Dead`).
+    #[inline(always)]
+    fn descend(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        u: f32,
+        mut memo: Option<&mut NodeMemo>,
+        to_cluster: bool,
+    ) -> Walk {
         if u.is_nan() {
-            return None;
+            return Walk::Dead;
         }
         let mut u = (u as f64).clamp(0.0, ONE_MINUS_EPSILON);
         let p_inf = self.p_infinite as f64;
         if u < p_inf {
             let n = self.infinite.len();
             let k = ((u / p_inf * n as f64) as usize).min(n - 1);
-            return Some((self.infinite[k] as usize, self.p_infinite / n as f32));
+            return Walk::Light(self.infinite[k] as usize, self.p_infinite / n as f32);
         }
         if self.nodes.is_empty() {
-            return None;
+            return Walk::Dead;
         }
         u = ((u - p_inf) / (1.0 - p_inf)).min(ONE_MINUS_EPSILON);
         let mut pmf = self.p_tree;
         let mut node = 0;
         let mut searching = true;
         loop {
-            if self.nodes[node].leaf {
-                if node == 0 && self.nodes[0].bounds.importance(sp, lobe) <= 0.0 {
-                    return None;
-                }
-                return Some((self.nodes[node].index as usize, pmf));
+            if self.nodes[node].leaf
+                && node == 0
+                && self.nodes[0].bounds.importance(sp, lobe) <= 0.0
+            {
+                return Walk::Dead;
             }
-            let (p, children) =
-                self.child_probabilities_memo(node, sp, lobe, memo.as_deref_mut(), &mut searching)?;
+            if to_cluster {
+                if let Some(k) = self.clusters.iter().position(|c| c.node as usize == node) {
+                    return Walk::Cluster(k);
+                }
+            }
+            if self.nodes[node].leaf {
+                return Walk::Light(self.nodes[node].index as usize, pmf);
+            }
+            let memo = memo.as_deref_mut();
+            let Some((p, children)) =
+                self.child_probabilities_memo(node, sp, lobe, memo, &mut searching)
+            else {
+                return Walk::Dead;
+            };
             let p0 = p[0] as f64;
             if u < p0 {
                 pmf *= p[0];
@@ -813,7 +961,7 @@ impl LightBvh {
         sp: &ShadingPoint,
         lobe: Option<&GlossyLobe>,
         index: usize,
-        mut memo: Option<&mut NodeMemo>,
+        memo: Option<&mut NodeMemo>,
     ) -> f32 {
         match self.place.get(index) {
             None | Some(Place::None) => 0.0,
@@ -826,22 +974,63 @@ impl LightBvh {
                         0.0
                     };
                 }
-                let mut pmf = self.p_tree;
-                let mut node = 0;
-                let mut searching = true;
-                for level in 0..depth {
-                    let memo = memo.as_deref_mut();
-                    let Some((p, children)) =
-                        self.child_probabilities_memo(node, sp, lobe, memo, &mut searching)
-                    else {
-                        return 0.0;
-                    };
-                    let k = ((path >> level) & 1) as usize;
-                    pmf *= p[k];
-                    node = children[k];
-                }
-                pmf
+                self.reach_probability(sp, lobe, path, depth, memo)
             }
+        }
+    }
+
+    /// The probability that the descent at `sp` with `lobe` passes the node at the end of
+    /// `path` (`depth` steps from the root): `(1 − p_∞) · Π P_{child taken}`, accumulated as the
+    /// descent accumulates it; 0 where a node on the way has two children of importance 0.
+    #[inline]
+    fn reach_probability(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        path: u128,
+        depth: u32,
+        mut memo: Option<&mut NodeMemo>,
+    ) -> f32 {
+        let mut pmf = self.p_tree;
+        let mut node = 0;
+        let mut searching = true;
+        for level in 0..depth {
+            let memo = memo.as_deref_mut();
+            let Some((p, children)) =
+                self.child_probabilities_memo(node, sp, lobe, memo, &mut searching)
+            else {
+                return 0.0;
+            };
+            let k = ((path >> level) & 1) as usize;
+            pmf *= p[k];
+            node = children[k];
+        }
+        pmf
+    }
+
+    /// `out[k] = P_k(x)`, the probability that the descent at `sp` with `lobe` passes the node
+    /// of [cluster](self#clusters) k, for `k < out.len()` (0 beyond the last cluster). A
+    /// cluster that is a single light has its light's pmf ([`LightBvh::pmf_lobe`]). The child
+    /// probabilities come from (and stay in) `memo`, which must belong to `sp` and `lobe`.
+    pub fn cluster_masses_lobe(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        out: &mut [f32],
+        memo: &mut NodeMemo,
+    ) {
+        for (k, mass) in out.iter_mut().enumerate() {
+            *mass = match self.clusters.get(k) {
+                None => 0.0,
+                Some(c) => {
+                    let node = &self.nodes[c.node as usize];
+                    if node.leaf {
+                        self.pmf_lobe_in(sp, lobe, node.index as usize, Some(memo))
+                    } else {
+                        self.reach_probability(sp, lobe, c.path, c.depth, Some(memo))
+                    }
+                }
+            };
         }
     }
 }

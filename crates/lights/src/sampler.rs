@@ -299,6 +299,62 @@ impl LightSampler {
         }
     }
 
+    /// The light group of light `index`, for a control variate per group of lights (optimal
+    /// MIS): with the light BVH, its [cluster](crate::LightBvh#clusters) (`None` for lights at
+    /// infinity and lights never chosen); with power and uniform selection, the light's index
+    /// itself (lights in the order of the scene). A consumer with G groups keeps groups
+    /// `0 … G − 2` and merges the rest, `None` included, into the last.
+    #[inline]
+    pub fn light_group(&self, index: usize) -> Option<u32> {
+        match &self.kind {
+            Kind::Bvh { bvh, .. } => bvh.cluster(index).map(|k| k as u32),
+            _ => Some(index as u32),
+        }
+    }
+
+    /// `out[g]` = the probability that the draw at `sp` (with `lobe`) falls in light group g
+    /// ([`LightSampler::light_group`]), for `g < out.len()`: the light BVH's cluster masses
+    /// ([`crate::LightBvh::cluster_masses_lobe`]), otherwise the lights' pmfs. What the draws
+    /// of groups `≥ out.len()`, of no group and of no light add up to is `1 − Σ out`.
+    #[inline]
+    pub fn group_masses_at_lobe(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        out: &mut [f32],
+        memo: &mut NodeMemo,
+    ) {
+        match &self.kind {
+            Kind::Bvh {
+                bvh, bsdf_aware, ..
+            } => bvh.cluster_masses_lobe(sp, if *bsdf_aware { lobe } else { None }, out, memo),
+            _ => self.pmfs_at_lobe(sp, lobe, out, memo),
+        }
+    }
+
+    /// The light group ([`LightSampler::light_group`]) that the draw of `u` at `sp` (with
+    /// `lobe`) falls in, also where it chooses no light: the light BVH's draw stopped by two
+    /// children of importance 0 belongs to the cluster it passed
+    /// ([`crate::LightBvh::cluster_of_draw_lobe`]). `None`: no group (a light at infinity, a draw
+    /// stopped above every cluster, no light at all).
+    #[inline]
+    pub fn group_of_draw_at_lobe(
+        &self,
+        sp: &ShadingPoint,
+        lobe: Option<&GlossyLobe>,
+        u: f32,
+        memo: &mut NodeMemo,
+    ) -> Option<u32> {
+        match &self.kind {
+            Kind::Bvh {
+                bvh, bsdf_aware, ..
+            } => bvh
+                .cluster_of_draw_lobe(sp, if *bsdf_aware { lobe } else { None }, u, memo)
+                .map(|k| k as u32),
+            _ => self.sample(u).map(|(l, _)| l as u32),
+        }
+    }
+
     /// The probability that [`LightSampler::sample_at_lobe`] returns `index` at `sp` with
     /// `lobe`, bit for bit the pmf it returns with it.
     #[inline]

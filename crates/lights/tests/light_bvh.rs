@@ -20,8 +20,8 @@ mod common;
 use common::pdf_of;
 use glam::Vec3;
 use veach_lights::{
-    ConstantEnvironment, DirectionalLight, GlossyLobe, Light, LightBounds, LightSampler, NodeMemo,
-    PointLight, ShadingPoint, SphereLight, SpotLight, TriangleLight, TriangleSampling,
+    ConstantEnvironment, DirectionalLight, GlossyLobe, Light, LightBounds, LightBvh, LightSampler,
+    NodeMemo, PointLight, ShadingPoint, SphereLight, SpotLight, TriangleLight, TriangleSampling,
 };
 use veach_sampling::Pcg32;
 use veach_sampling::chi2::{SphericalGrid, chi2_from_counts, chi2_test};
@@ -615,4 +615,114 @@ fn pmfs_of_several_lights_are_each_lights_pmf() {
             }
         }
     }
+}
+
+/// Four bright spheres around a dim pair of small one-sided triangles above the origin that face
+/// away from it (their normals 100° from the direction toward the origin, 90° apart in
+/// azimuth) but whose union cone does not: at the origin, with normal +z, the pair's node has
+/// importance > 0 and both its children 0, so a draw that reaches the node stops there.
+fn dead_end_lights() -> Vec<Light> {
+    let mut l: Vec<Light> = [(-3.0, -3.0), (3.0, -3.0), (-3.0, 3.0), (3.0, 3.0)]
+        .into_iter()
+        .map(|(x, y)| {
+            SphereLight::new(Vec3::new(x, y, 2.0), 0.2, Vec3::splat(20.0))
+                .unwrap()
+                .into()
+        })
+        .collect();
+    let (s, c) = 100f32.to_radians().sin_cos();
+    for (k, azimuth) in [0f32, 90.0].into_iter().enumerate() {
+        let (sa, ca) = azimuth.to_radians().sin_cos();
+        // The angle to −z is 100°, so n·(−z) = cos 100°.
+        let n = Vec3::new(s * ca, s * sa, -c);
+        let a = n.any_orthonormal_vector();
+        let b = n.cross(a);
+        let v0 = Vec3::new(0.3 * k as f32, 0.0, 3.0);
+        // (v1 − v0) × (v2 − v0) = 0.01 a × b = 0.01 n: emitting along n.
+        l.push(tri([v0, v0 + 0.1 * a, v0 + 0.1 * b], 2.0));
+    }
+    l
+}
+
+/// The clusters partition the draws: over a fine grid of u, the draws that fall in cluster k
+/// (its lights', and those stopped below its node by two children of importance 0) are a
+/// fraction `P_k` (`cluster_masses_lobe`) of [0, 1) — the set of u that reaches a node is an
+/// interval, so the grid's counts are exact up to a few grid steps; a drawn light's cluster is
+/// the draw's; the lights' pmfs in k add up to at most `P_k`. The dead-end scene must stop some
+/// draws inside a cluster (else the case that needs `cluster_of_draw_lobe` is not tested).
+#[test]
+fn clusters_partition_the_draws_and_their_masses_are_the_draws_fractions() {
+    const N: usize = 1 << 18;
+    let origin = ShadingPoint {
+        p: Vec3::ZERO,
+        n: Vec3::Z,
+    };
+    let mut stopped_in_a_cluster = 0;
+    for (scene, lights) in [("dead end", dead_end_lights()), ("many", many_lights())] {
+        let bvh = LightBvh::new(&lights).unwrap();
+        assert_eq!(bvh.cluster_count(), LightBvh::CLUSTERS, "{scene}");
+        for (i, light) in lights.iter().enumerate() {
+            let in_tree = light.power() > 0.0 && !light.is_infinite();
+            assert_eq!(bvh.cluster(i).is_some(), in_tree, "{scene}: light {i}");
+        }
+        let mut points = points();
+        points.push(("origin", origin));
+        for (name, sp) in points {
+            let wo = (sp.n + Vec3::new(0.3, -0.2, 0.1)).normalize();
+            let ward = GlossyLobe::ward(
+                wo,
+                sp.n,
+                Vec3::splat(0.05),
+                Vec3::splat(0.8),
+                glam::Vec2::splat(0.1),
+            );
+            for lobe in [None, ward.as_ref()] {
+                let mut memo = NodeMemo::default();
+                let mut masses = [f32::NAN; LightBvh::CLUSTERS + 1];
+                bvh.cluster_masses_lobe(&sp, lobe, &mut masses, &mut memo);
+                assert_eq!(masses[LightBvh::CLUSTERS], 0.0, "{scene}/{name}");
+                let mut counts = [0usize; LightBvh::CLUSTERS + 1];
+                let mut stopped = [0usize; LightBvh::CLUSTERS];
+                for i in 0..N {
+                    let u = (i as f32 + 0.5) / N as f32;
+                    let group = bvh.cluster_of_draw_lobe(&sp, lobe, u, &mut memo);
+                    match bvh.sample_lobe(&sp, lobe, u) {
+                        Some((l, _)) => assert_eq!(group, bvh.cluster(l), "{scene}/{name} u={u}"),
+                        None => {
+                            if let Some(k) = group {
+                                stopped[k] += 1;
+                            }
+                        }
+                    }
+                    counts[group.unwrap_or(LightBvh::CLUSTERS)] += 1;
+                }
+                for k in 0..LightBvh::CLUSTERS {
+                    let fraction = counts[k] as f64 / N as f64;
+                    let tolerance = 64.0 / N as f64 + 1e-6;
+                    assert!(
+                        (fraction - masses[k] as f64).abs() <= tolerance,
+                        "{scene}/{name}: cluster {k}: draws {fraction} vs mass {}",
+                        masses[k]
+                    );
+                    let pmfs: f64 = (0..lights.len())
+                        .filter(|&l| bvh.cluster(l) == Some(k))
+                        .map(|l| bvh.pmf_lobe(&sp, lobe, l) as f64)
+                        .sum();
+                    assert!(
+                        pmfs <= masses[k] as f64 * (1.0 + 1e-5) + 1e-7,
+                        "{scene}/{name}: cluster {k}: pmfs {pmfs} > mass {}",
+                        masses[k]
+                    );
+                    let stopped_fraction = stopped[k] as f64 / N as f64;
+                    assert!(
+                        (masses[k] as f64 - pmfs - stopped_fraction).abs() <= tolerance,
+                        "{scene}/{name}: cluster {k}: mass {} − pmfs {pmfs} vs stopped {stopped_fraction}",
+                        masses[k]
+                    );
+                }
+                stopped_in_a_cluster += stopped.iter().sum::<usize>();
+            }
+        }
+    }
+    assert!(stopped_in_a_cluster > 0, "no draw stopped inside a cluster");
 }

@@ -106,6 +106,21 @@ impl TestScene {
         }
     }
 
+    /// A one-sided triangle light emitting toward (v₁ − v₀) × (v₂ − v₀).
+    pub fn add_triangle_light(&mut self, v: [Vec3; 3], radiance: Vec3, sampling: TriangleSampling) {
+        let l = self.lights.len() as u32;
+        self.lights.push(
+            TriangleLight::new(v, radiance, false, sampling)
+                .unwrap()
+                .into(),
+        );
+        self.shapes.push(Shape::Triangle {
+            v,
+            light: Some(l),
+            material: 0,
+        });
+    }
+
     pub fn add_light(&mut self, light: Light) {
         if light.is_environment() {
             self.environment = Some(self.lights.len() as u32);
