@@ -141,8 +141,9 @@ struct RenderArgs {
     #[arg(long, default_value_t = 1, value_parser = non_negative_u32, allow_negative_numbers = true)]
     bsdf_samples: u32,
     /// MIS weight: balance, power, power:BETA, max, cutoff, cutoff:ALPHA, mean, or optimal
-    /// (Kondapaneni et al. 2019, a control variate per light, α per pixel cross-fitted over 4
-    /// folds of its samples; direct integrator, independent sampler).
+    /// (Kondapaneni et al. 2019, a control variate per light group, the light BVH's top
+    /// clusters; α per pixel cross-fitted over 4 folds of its samples; direct integrator,
+    /// independent sampler).
     #[arg(long, default_value = "balance")]
     mis: MisArg,
     /// One-sample MIS: choose light sampling with probability n_L/(n_L+n_B) per sample.

@@ -8,7 +8,7 @@
 //! ```
 //!
 //! Rows: `parking-lot`, `parking-lot 256 spp`, `veach-mis-tess`, `veach-mis-tess 256 spp`, `veach-mis`, `veach-mis
-//! optimal`, `veach-mis-tess optimal` (`--rows=` takes a comma-separated list of them). The full run took ~12 min on 2
+//! optimal`, `veach-mis-tess optimal`, `parking-lot optimal` (`--rows=` takes a comma-separated list of them). The full run took ~12 min on 2
 //! loaded cores, about 4 of them the six references (cached afterwards); `--quick` renders
 //! smaller images against 256-spp references.
 //!
@@ -23,7 +23,7 @@
 //!   heavy-tailed (power selection's relMSE of one render *grows* from 256 to 1024 spp, seed 5:
 //!   0.22 → 0.30), so that 16-spp renders mostly miss the rare huge samples and their median
 //!   flatters the estimator with the heavier tail;
-//! * `veach-mis` optimal and `veach-mis-tess` optimal: MIS balance 1 + 1 against optimal MIS
+//! * `veach-mis`, `veach-mis-tess` and `parking-lot` optimal: MIS balance 1 + 1 against optimal MIS
 //!   1 + 1 with a control variate per light group and α cross-fitted over folds of the pixel's
 //!   samples (`--mis optimal`), both with the independent sampler (which optimal MIS always
 //!   uses) and BVH selection.
@@ -193,6 +193,14 @@ pub fn rows(quick: bool) -> (Vec<Row>, u32) {
             id: "veach-mis optimal",
             path: "assets/veach-mis/scene.toml",
             size: mis,
+            spp: 64,
+            ref_spp,
+            arms: optimal_arms(),
+        },
+        Row {
+            id: "parking-lot optimal",
+            path: "assets/parking-lot/scene.toml",
+            size: lot,
             spp: 64,
             ref_spp,
             arms: optimal_arms(),

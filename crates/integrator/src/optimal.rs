@@ -20,7 +20,7 @@
 //! `wᵢ = αᵢ pᵢ / f + (nᵢ pᵢ / Σ nₖ pₖ)(1 − Σₖ αₖ pₖ / f)` sum to 1 but may be negative, so
 //! Veach's bound (theorem 9.2), which is for non-negative weights, says nothing about them.
 //!
-//! ## Light groups: a control variate per light
+//! ## Light groups: a control variate per light, or per cluster of lights
 //! The light technique's density is a mixture over lights, `p_L = Σₗ P(l | x) pₗ` (selection pmf
 //! times the density of the point on light l), and the basis of the control variate need not be
 //! the techniques' densities: any functions `g_G` with known integrals over the domain where
