@@ -561,6 +561,18 @@ fn uniform_and_power_ignore_the_point() {
     assert!("nearest".parse::<veach_lights::LightSelection>().is_err());
 }
 
+/// A glossy Ward lobe at `sp` (α = 0.1, viewed off the normal), for the lobe-aware selection.
+fn test_lobe(sp: &ShadingPoint) -> Option<GlossyLobe> {
+    let wo = (sp.n + Vec3::new(0.3, -0.2, 0.1)).normalize();
+    GlossyLobe::ward(
+        wo,
+        sp.n,
+        Vec3::splat(0.05),
+        Vec3::splat(0.8),
+        glam::Vec2::splat(0.1),
+    )
+}
+
 /// `pmfs_at_lobe` (several lights' pmfs, the nodes their paths share walked once) is
 /// `pmf_at_lobe` of each light bit for bit, with and without a lobe, for every selection kind,
 /// and 0 beyond the last light; and a [`NodeMemo`] shared by light draws and pmfs at one point
@@ -576,14 +588,7 @@ fn pmfs_of_several_lights_are_each_lights_pmf() {
         LightSampler::uniform(n).unwrap(),
     ] {
         for (name, sp) in points() {
-            let wo = (sp.n + Vec3::new(0.3, -0.2, 0.1)).normalize();
-            let ward = GlossyLobe::ward(
-                wo,
-                sp.n,
-                Vec3::splat(0.05),
-                Vec3::splat(0.8),
-                glam::Vec2::splat(0.1),
-            );
+            let ward = test_lobe(&sp);
             for lobe in [None, ward.as_ref()] {
                 let mut memo = NodeMemo::default();
                 let mut r = Pcg32::new(7, 11);
@@ -668,14 +673,7 @@ fn clusters_partition_the_draws_and_their_masses_are_the_draws_fractions() {
         let mut points = points();
         points.push(("origin", origin));
         for (name, sp) in points {
-            let wo = (sp.n + Vec3::new(0.3, -0.2, 0.1)).normalize();
-            let ward = GlossyLobe::ward(
-                wo,
-                sp.n,
-                Vec3::splat(0.05),
-                Vec3::splat(0.8),
-                glam::Vec2::splat(0.1),
-            );
+            let ward = test_lobe(&sp);
             for lobe in [None, ward.as_ref()] {
                 let mut memo = NodeMemo::default();
                 let mut masses = [f32::NAN; LightBvh::CLUSTERS + 1];

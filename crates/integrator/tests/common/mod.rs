@@ -92,17 +92,7 @@ impl TestScene {
             [corner, corner + e1 + e2, corner + e2],
         ];
         for v in tris {
-            let l = self.lights.len() as u32;
-            self.lights.push(
-                TriangleLight::new(v, radiance, false, sampling)
-                    .unwrap()
-                    .into(),
-            );
-            self.shapes.push(Shape::Triangle {
-                v,
-                light: Some(l),
-                material: 0,
-            });
+            self.add_triangle_light(v, radiance, sampling);
         }
     }
 
