@@ -149,6 +149,7 @@ use veach::image_io::{RenderInfo, RgbImage, read_exr, write_exr};
 use veach::integrator::{
     Film, FilmLayers, PinholeCamera, RenderSettings, Strategy, WeightKind, render_strategy,
 };
+use veach::lights::LightSelection;
 use veach::sampling::SamplerKind;
 use veach::scene::{LoadOptions, Scene, TriangleSampling, load, load_toml_str};
 
@@ -410,15 +411,22 @@ pub struct Loaded {
     pub camera: PinholeCamera,
 }
 
-/// Builds the BVH and the camera of a loaded scene.
+/// Builds the BVH and the camera of a loaded scene, with power-proportional light selection
+/// (what the strategy tables compare their weights under).
 pub fn prepare(scene: Scene, name: &str) -> Result<Loaded> {
+    prepare_selecting(scene, name, LightSelection::Power)
+}
+
+/// [`prepare`] with light selection `selection`.
+pub fn prepare_selecting(scene: Scene, name: &str, selection: LightSelection) -> Result<Loaded> {
     let cam = scene
         .cameras
         .first()
         .ok_or_else(|| format!("{name}: no camera"))?;
     let camera = PinholeCamera::new(cam.position, cam.forward, cam.up, cam.yfov)
         .ok_or_else(|| format!("{name}: degenerate camera"))?;
-    let traced = TracedScene::new(scene).map_err(|e| format!("{name}: {e}"))?;
+    let traced =
+        TracedScene::with_light_selection(scene, selection).map_err(|e| format!("{name}: {e}"))?;
     Ok(Loaded { traced, camera })
 }
 
@@ -431,11 +439,21 @@ fn load_options(sampling: TriangleSampling, size: (u32, u32)) -> LoadOptions {
     }
 }
 
-/// Loads a scene file.
+/// Loads a scene file (power-proportional light selection, [`prepare`]).
 pub fn load_file(path: &Path, sampling: TriangleSampling, size: (u32, u32)) -> Result<Loaded> {
+    load_file_selecting(path, sampling, size, LightSelection::Power)
+}
+
+/// Loads a scene file with light selection `selection`.
+pub fn load_file_selecting(
+    path: &Path,
+    sampling: TriangleSampling,
+    size: (u32, u32),
+    selection: LightSelection,
+) -> Result<Loaded> {
     let name = path.display().to_string();
     let scene = load(path, &load_options(sampling, size)).map_err(|e| format!("{e}"))?;
-    prepare(scene, &name)
+    prepare_selecting(scene, &name, selection)
 }
 
 /// Loads a TOML scene from text (a light variant), resolving includes next to `path`.

@@ -183,9 +183,10 @@ struct RenderArgs {
     /// How emissive triangles are sampled: solid-angle (spherical triangles) or area.
     #[arg(long, default_value = "solid-angle")]
     triangle_sampling: TriangleSamplingArg,
-    /// How the light technique chooses a light: bvh-bsdf (a light BVH that knows the shading
-    /// point and the BRDF's glossy lobe), bvh (the light BVH of Conty Estevez & Kulla 2018,
-    /// without the lobe), power (proportional to power, the default before bvh) or uniform.
+    /// How the light technique chooses a light: bvh (the light BVH of Conty Estevez & Kulla
+    /// 2018, which knows the shading point), bvh-bsdf (the same times a bound of the BRDF's
+    /// glossy lobe: better for light-only sampling, worse under MIS on sharp lobes), power
+    /// (proportional to power, the default before bvh) or uniform.
     #[arg(long, default_value_t = LightSelection::default())]
     light_sampler: LightSelection,
     /// No progress bar.

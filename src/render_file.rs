@@ -140,7 +140,7 @@ pub struct RenderOptions {
     /// Where the sample points come from.
     pub sampler: veach_sampling::SamplerKind,
     /// How the light technique chooses a light (`uniform`, `power`, `bvh`, `bvh-bsdf`); the
-    /// default is the BSDF-aware light BVH ([`veach_lights::LightSelection::BvhBsdf`]).
+    /// default is the light BVH ([`veach_lights::LightSelection::Bvh`]).
     pub light_sampler: veach_lights::LightSelection,
 }
 

@@ -104,11 +104,17 @@ const BALANCE_1_1: Strategy = Strategy::Multi {
     bsdf_samples: 1,
 };
 
+/// Power, `bvh` and `bvh-bsdf` selection, light-only (one light sample, no BSDF sample).
 fn selection_arms() -> Vec<Arm> {
+    selection_arms_with(LIGHT_ONLY)
+}
+
+/// Power, `bvh` and `bvh-bsdf` selection under `strategy`, Sobol sampler.
+fn selection_arms_with(strategy: Strategy) -> Vec<Arm> {
     let arm = |name, selection| Arm {
         name,
         selection,
-        strategy: LIGHT_ONLY,
+        strategy,
         sampler: SamplerKind::Sobol,
     };
     vec![
@@ -188,6 +194,30 @@ pub fn rows(quick: bool) -> (Vec<Row>, u32) {
             spp: 16,
             ref_spp,
             arms: selection_arms(),
+        },
+        Row {
+            id: "veach-mis 1+1",
+            path: "assets/veach-mis/scene.toml",
+            size: mis,
+            spp: 64,
+            ref_spp,
+            arms: selection_arms_with(BALANCE_1_1),
+        },
+        Row {
+            id: "veach-mis-tess 1+1",
+            path: "assets/veach-mis-tess/scene.toml",
+            size: tess,
+            spp: 64,
+            ref_spp,
+            arms: selection_arms_with(BALANCE_1_1),
+        },
+        Row {
+            id: "parking-lot 1+1",
+            path: "assets/parking-lot/scene.toml",
+            size: lot,
+            spp: 64,
+            ref_spp,
+            arms: selection_arms_with(BALANCE_1_1),
         },
         Row {
             id: "veach-mis optimal",

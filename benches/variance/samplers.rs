@@ -10,7 +10,7 @@
 //! ## What is measured
 //!
 //! For every row, sampler and seed `1 ..= seeds` one render at [`SPP`] spp (balance heuristic,
-//! one pass), and its relMSE against a converged reference: `rel_mse` over the pixels that are
+//! one pass, the command line's default light selection), and its relMSE against a converged reference: `rel_mse` over the pixels that are
 //! not within a pixel of an emitter seen directly (the metric of the strategy tables; those
 //! pixels hold the anti-aliasing noise of a light's silhouette), `rel_mse_image` over the whole
 //! image ([`veach::image_io::compare`]). Randomised QMC is random only through its scramble, so
@@ -34,11 +34,12 @@
 //! other outputs.
 
 use crate::{
-    Cache, Fnv, Loaded, Result, load_average, load_file, median, regions, rel_mse_masked, root,
-    timed_render_with,
+    Cache, Fnv, Loaded, Result, load_average, load_file_selecting, median, regions, rel_mse_masked,
+    root, timed_render_with,
 };
 use veach::image_io::{RenderInfo, RgbImage, read_exr, write_exr};
 use veach::integrator::{Strategy, WeightKind};
+use veach::lights::LightSelection;
 use veach::sampling::SamplerKind;
 use veach::scene::TriangleSampling;
 
@@ -205,7 +206,10 @@ pub fn run(quick: bool, cache: &Cache) -> Result<Vec<RowResult>> {
                 key = key.bytes(&std::fs::read(path.with_file_name(inc))?);
             }
         }
-        let scene = load_file(&path, TriangleSampling::SolidAngle, row.size)?;
+        // The command line's light selection: the sampler is compared as a user renders.
+        let selection = LightSelection::default();
+        key = key.bytes(selection.to_string().as_bytes());
+        let scene = load_file_selecting(&path, TriangleSampling::SolidAngle, row.size, selection)?;
         let refs = [
             reference(cache, key, &scene, &row, REF_SEEDS[0])?,
             reference(cache, key, &scene, &row, REF_SEEDS[1])?,

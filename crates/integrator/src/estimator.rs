@@ -87,7 +87,7 @@ impl<W: MisWeight> DirectLighting<W> {
         };
         if W::NEEDS_ZERO_SAMPLES && self.light_samples > 0 {
             let memo = memo.as_deref_mut().expect("kept for the optimal weight");
-            let masses = light_group_masses_in(scene, sc, groups.max(1), memo);
+            let masses = light_group_masses_in(scene, sc, groups, memo);
             out.weighted.light += self.weight.constant_term(&masses, &n);
             out.moments.add_constant(&masses, groups, &n);
         }

@@ -30,7 +30,7 @@
 //! `0 … G − 2` the light sampler's groups ([`veach_lights::LightSampler::light_group`]) and the
 //! last group everything else (the other groups, lights of no group, and the light technique's
 //! "no light" draw). With the light BVH the groups are its top
-//! [clusters](veach_lights::LightBvh#clusters), subtrees cut by power (on the lecture's scene
+//! [clusters](veach_lights::light_bvh#clusters), subtrees cut by power (on the lecture's scene
 //! the four lights, on its tessellated twin the four spheres of 1280 triangles each); with power and
 //! uniform selection they are lights `0 … G − 2`. `∫ g_G = P_G(x)`, the probability that the
 //! draw falls in G, is evaluated at each shading point ([`crate::light_group_masses`]). The
@@ -95,17 +95,20 @@ use crate::weight::{Balance, MisWeight};
 use glam::{DVec3, Vec3};
 use veach_lights::LightPdf;
 
-/// The most light groups a control variate splits the light technique's density into: lights
-/// `0 … G − 2` one each, and the last group every other light and the "no light" draw.
+/// The most light groups a control variate splits the light technique's density into: the
+/// light sampler's groups `0 … G − 2` ([`veach_lights::LightSampler::light_group`]: the light
+/// BVH's clusters, else lights `0 … G − 2`), and the last group everything else (the other
+/// groups, lights in no group, draws of no light outside every cluster).
 pub const LIGHT_GROUPS: usize = 4;
 /// Basis functions of the control variate: the light groups, then the BSDF technique's density.
 pub const BASIS: usize = LIGHT_GROUPS + 1;
 /// The BSDF technique's slot in the basis.
 const BSDF: usize = LIGHT_GROUPS;
-/// Where a sample of the light sampler's group `group` ([`veach_lights::LightSampler::light_group`]
-/// of the light whose density term the sample has) goes among `groups` groups: groups
-/// `0 … groups − 2` stay, the rest and `None` (no group, or the light technique's "no light"
-/// draw) go to the last.
+/// Where a sample whose light-technique draw fell in the light sampler's group `group` goes
+/// among `groups` groups: the group of its light
+/// ([`veach_lights::LightSampler::light_group`]), or for a draw that chose no light
+/// [`veach_lights::LightSampler::group_of_draw_at_lobe`]. Groups `0 … groups − 2` stay; the
+/// rest and `None` (no group) go to the last.
 #[inline]
 pub fn light_group(group: Option<u32>, groups: u32) -> usize {
     let last = (groups.clamp(1, LIGHT_GROUPS as u32) - 1) as usize;

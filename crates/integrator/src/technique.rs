@@ -182,7 +182,10 @@ pub fn light_technique_sample<S: DirectScene, R: Sampler>(
 /// [`light_technique_sample`], saying of a draw that gave no sample which light it chose:
 /// `Err(None)` when no light was chosen, `Err(Some(l))` when light l was chosen but could not
 /// be sampled from `sc`. Those are the light technique's atoms, which a control variate over
-/// light groups assigns to the group of the light chosen ([`crate::optimal`]).
+/// light groups assigns to the group of the light chosen ([`crate::optimal`]). Under the light
+/// BVH a draw that chose no light belongs to the cluster its descent passed, which depends on
+/// the uniform number this function drew and does not return: the crate's estimators keep it,
+/// a caller building its own control variate cannot.
 #[inline]
 pub fn light_technique_draw<S: DirectScene, R: Sampler>(
     scene: &S,
@@ -222,9 +225,9 @@ pub(crate) fn atom_group<S: DirectScene>(
 }
 
 /// [`light_technique_draw`], the light BVH's node computations at `sc` shared through `memo`
-/// if given, which must belong to `sc` (and `scene`): bit for bit the same sample. A memo
-/// costs ~100 instructions per shading point to keep, so it pays only where several walks of
-/// the tree share a point (the optimal weight's group masses, n_L + n_B > 2).
+/// if given (a memo of another point starts over): bit for bit the same sample. A memo costs
+/// ~100 instructions per shading point to keep, so it pays only where several walks of the
+/// tree share a point (the optimal weight's group masses, n_L + n_B > 2).
 #[inline]
 pub(crate) fn light_technique_draw_in<S: DirectScene, R: Sampler>(
     scene: &S,
@@ -315,7 +318,7 @@ pub fn light_group_masses<S: DirectScene>(
 }
 
 /// [`light_group_masses`] with the light BVH's node computations at `sc` shared through
-/// `memo`, which must belong to `sc` (and `scene`): bit for bit the same masses.
+/// `memo` (a memo of another point starts over): bit for bit the same masses.
 #[inline]
 pub(crate) fn light_group_masses_in<S: DirectScene>(
     scene: &S,

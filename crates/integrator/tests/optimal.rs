@@ -9,20 +9,20 @@ mod common;
 
 use common::{TestScene, lum};
 use glam::{DVec3, Vec3};
-use veach_bsdf::Lambert;
+use veach_bsdf::{Lambert, Ward};
 use veach_integrator::{
     AlphaMap, DirectEstimate, DirectEstimator, DirectLighting, DirectScene, LIGHT_GROUPS,
     MisMoments, MisWeight, OptimalWeight, PerTechnique, PinholeCamera, RenderSettings,
     ShadingContext, Strategy, Technique, WeightKind, bsdf_technique_sample, light_technique_sample,
     render_optimal, render_strategy, render_with, solve_alpha,
 };
-use veach_lights::{LightPdf, PointLight, TriangleSampling};
+use veach_lights::{ConstantEnvironment, LightPdf, PointLight, TriangleSampling};
 use veach_sampling::stats::{z_threshold, z_two_sided};
 use veach_sampling::{IndependentSampler, PdfSolidAngle, Sampler, SamplerKind};
 
 const RHO: f32 = 0.5;
 /// Every z-test of this file, for the Šidák correction.
-const COMPARISONS: usize = 20;
+const COMPARISONS: usize = 40;
 const SPP: u32 = 40_000;
 
 fn plane_scene() -> TestScene {
@@ -170,6 +170,66 @@ fn dead_end_scene() -> (TestScene, f64) {
     (scene, RHO as f64 / pi * e)
 }
 
+/// Four sphere lights over the plane under a constant sky, with the light BVH: the sky is a
+/// light at infinity, chosen beside the tree and in no cluster (the last group). Radiance at
+/// the origin: ρ/π (Σ L Ω⊥ + L_sky (π − Σ Ω⊥)), with Ω⊥ = π (r/d)² cos θ the projected solid
+/// angle of a sphere entirely above the horizon.
+fn sky_and_spheres_scene() -> (TestScene, f64) {
+    let mut scene = plane_scene();
+    let pi = std::f64::consts::PI;
+    let sky = 0.3f32;
+    let (mut e, mut blocked) = (0.0, 0.0);
+    for (c, r, le) in [
+        (Vec3::new(-1.0, 0.5, 2.0), 0.3f32, 5.0f32),
+        (Vec3::new(1.5, -1.0, 1.5), 0.2, 8.0),
+        (Vec3::new(0.5, 1.5, 2.5), 0.4, 3.0),
+        (Vec3::new(-1.5, -1.5, 1.0), 0.25, 6.0),
+    ] {
+        scene.add_sphere_light(c, r, Vec3::splat(le));
+        let d = c.as_dvec3().length();
+        let projected = pi * (r as f64 / d).powi(2) * (c.z as f64 / d);
+        e += le as f64 * projected;
+        blocked += projected;
+    }
+    scene.add_light(ConstantEnvironment::new(Vec3::splat(sky), 50.0).into());
+    e += sky as f64 * (pi - blocked);
+    let mut scene = scene.finish();
+    scene.sampler = veach_lights::LightSampler::bvh(&scene.lights).unwrap();
+    (scene, RHO as f64 / pi * e)
+}
+
+/// The dead-end scene's lights over a glossy Ward plane, with the BSDF-aware light BVH: the
+/// selection pmfs and the group masses depend on the receiver's lobe. No closed form: the
+/// reference is balance 1 + 1 with the same selection (tested against power selection in
+/// `light_bvh.rs`), 4× the samples, another seed.
+fn glossy_bvh_bsdf_scene() -> (TestScene, (f64, f64)) {
+    let (dead_end, _) = dead_end_scene();
+    let mut scene = TestScene::new(vec![
+        Lambert::new(Vec3::ZERO).into(),
+        Ward::new(Vec3::splat(0.2), Vec3::splat(0.3), 0.05, 0.05).into(),
+    ]);
+    scene.add_rect(Vec3::ZERO, Vec3::X * 100.0, Vec3::Y * 100.0, 1);
+    scene.shapes.extend(dead_end.shapes.iter().skip(1).cloned());
+    scene.lights = dead_end.lights.clone();
+    scene.sampler = veach_lights::LightSampler::bvh_bsdf(&scene.lights).unwrap();
+    let reference = render_strategy(
+        &scene,
+        &camera(GLOSSY_EYE),
+        Strategy::Multi {
+            weight: WeightKind::Balance,
+            light_samples: 1,
+            bsdf_samples: 1,
+        },
+        &settings(999, 4 * SPP),
+        None,
+        &|_| {},
+    );
+    (scene, stats(&reference))
+}
+
+/// Where the glossy scene is seen from: near the mirror direction of the spheres.
+const GLOSSY_EYE: Vec3 = Vec3::new(-2.0, -3.0, 2.5);
+
 fn camera(eye: Vec3) -> PinholeCamera {
     PinholeCamera::look_at(eye, Vec3::ZERO, Vec3::Z, 1e-5).unwrap()
 }
@@ -215,12 +275,30 @@ fn stats(film: &veach_integrator::Film) -> (f64, f64) {
 }
 
 fn deviation(name: &str, (mean, se): (f64, f64), exact: f64) -> f64 {
+    deviation_from(name, (mean, se), (exact, 0.0))
+}
+
+/// The deviation of an estimate from a reference `(value, its standard error)`: 0 for a
+/// closed form, an independent estimator's own for a reference render.
+fn deviation_from(name: &str, (mean, se): (f64, f64), (exact, exact_se): (f64, f64)) -> f64 {
+    let se = se.hypot(exact_se);
     let dev = z_two_sided(mean - exact, se, 1e-5 * exact);
-    println!("{name}: {mean:.6} ± {se:.6} vs exact {exact:.6} ({dev:.2} s.e.)");
+    println!("{name}: {mean:.6} ± {se:.6} vs {exact:.6} ({dev:.2} s.e.)");
     dev
 }
 
 fn check_unbiased(name: &str, scene: &TestScene, eye: Vec3, exact: f64, seed: u64) {
+    check_unbiased_against(name, scene, eye, (exact, 0.0), seed);
+}
+
+/// [`check_unbiased`] against a reference `(value, standard error)`.
+fn check_unbiased_against(
+    name: &str,
+    scene: &TestScene,
+    eye: Vec3,
+    (exact, exact_se): (f64, f64),
+    seed: u64,
+) {
     let z = z_threshold(0.01, COMPARISONS);
     let cam = camera(eye);
     // The standard error of a cross-fitted render comes from the spread of its α = 0 samples
@@ -237,16 +315,16 @@ fn check_unbiased(name: &str, scene: &TestScene, eye: Vec3, exact: f64, seed: u6
         None,
         &|_| {},
     );
-    let dev = deviation(
+    let dev = deviation_from(
         &format!("{name} / optimal, cross-fitted α"),
         stats(&cross_fitted),
-        exact,
+        (exact, exact_se),
     );
     assert!(
         dev < z,
         "{name}: cross-fitted optimal MIS is biased ({dev:.2} s.e.)"
     );
-    for groups in [1, LIGHT_GROUPS as u32] {
+    for groups in 1..=LIGHT_GROUPS as u32 {
         let alpha = fixed_alpha(exact, groups);
         let estimator = DirectLighting {
             weight: OptimalWeight::with_light_groups(groups),
@@ -261,10 +339,10 @@ fn check_unbiased(name: &str, scene: &TestScene, eye: Vec3, exact: f64, seed: u6
             None,
             &|_| {},
         );
-        let dev = deviation(
+        let dev = deviation_from(
             &format!("{name} / optimal, fixed α, {groups} light groups"),
             stats(&fixed),
-            exact,
+            (exact, exact_se),
         );
         assert!(
             dev < z,
@@ -331,6 +409,24 @@ fn optimal_mis_is_unbiased_where_light_bvh_draws_stop_inside_a_cluster() {
     );
     println!("dead end: {fraction:.3} of the light draws stop inside a cluster");
     check_unbiased("dead end", &scene, Vec3::new(2.0, 3.0, 3.0), exact, 61);
+}
+
+#[test]
+fn optimal_mis_is_unbiased_beside_a_light_at_infinity_under_the_light_bvh() {
+    let (scene, exact) = sky_and_spheres_scene();
+    check_unbiased(
+        "sky + spheres, bvh",
+        &scene,
+        Vec3::new(2.0, 3.0, 3.0),
+        exact,
+        71,
+    );
+}
+
+#[test]
+fn optimal_mis_agrees_with_balance_under_the_bsdf_aware_light_bvh() {
+    let (scene, reference) = glossy_bvh_bsdf_scene();
+    check_unbiased_against("glossy, bvh-bsdf", &scene, GLOSSY_EYE, reference, 81);
 }
 
 #[test]

@@ -15,7 +15,7 @@ use veach_sampling::SamplerKind;
 use veach_sampling::stats::z_threshold;
 
 /// z-tests in this file (Šidák-corrected together).
-const COMPARISONS: usize = 7 + 5;
+const COMPARISONS: usize = 7 + 5 + 2;
 
 fn path(weight: WeightKind, n_l: u32, n_b: u32, roulette: RussianRoulette) -> Strategy {
     Strategy::Path {
@@ -94,6 +94,43 @@ fn closed_furnace_every_weight_and_technique() {
         check(
             name,
             measure(&scene, eye, target, s, 20_000, 10 + i as u64),
+            exact,
+        );
+    }
+}
+
+/// The furnace identity holds for any enclosure whose surfaces all emit Le and reflect with
+/// albedo ρ: here the sphere of radius 1 holds three small emitting spheres of the same
+/// material, chosen by the light BVH (a tree of four lights, whose pmfs change from vertex to
+/// vertex). With 2 + 3 samples per vertex the estimator shares the tree's node computations
+/// among the walks at one vertex.
+#[test]
+fn closed_furnace_of_several_lights_under_the_light_bvh() {
+    let (rho, le) = (0.5f32, 1.0f32);
+    let mut scene = TestScene::new(vec![Lambert::new(Vec3::splat(rho)).into()]);
+    scene.add_sphere_light(Vec3::ZERO, 1.0, Vec3::splat(le));
+    for c in [
+        Vec3::new(0.5, 0.0, 0.0),
+        Vec3::new(-0.3, 0.5, 0.2),
+        Vec3::new(0.0, -0.4, -0.5),
+    ] {
+        scene.add_sphere_light(c, 0.15, Vec3::splat(le));
+    }
+    let mut scene = scene.finish();
+    scene.sampler = veach_lights::LightSampler::bvh(&scene.lights).unwrap();
+    let exact = (le / (1.0 - rho)) as f64;
+    let (eye, target) = (Vec3::new(0.1, 0.2, 0.0), Vec3::new(-1.0, 0.3, 0.2));
+    let rr = RussianRoulette::default();
+    for (i, (name, s)) in [
+        ("bvh, balance 1+1", path(WeightKind::Balance, 1, 1, rr)),
+        ("bvh, balance 2+3", path(WeightKind::Balance, 2, 3, rr)),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        check(
+            name,
+            measure(&scene, eye, target, s, 20_000, 40 + i as u64),
             exact,
         );
     }

@@ -458,10 +458,13 @@ enum Place {
 /// that the estimators' several walks there — the light sample's descent, the pmfs of the lights
 /// that BSDF rays reach, a control variate's group masses — compute each node once. Holds the
 /// first [`NodeMemo::CAPACITY`] nodes visited (the top of the tree, which every walk shares);
-/// the values are bit for bit what the walks would compute. Valid for one (point, lobe) only.
+/// the values are bit for bit what the walks would compute. It remembers the (point, normal,
+/// lobe) it was filled at, and a walk at any other starts it over: a memo shared too widely
+/// costs recomputation, never a value of another point or lobe.
 #[derive(Clone, Copy, Debug)]
 pub struct NodeMemo {
     len: usize,
+    key: Option<(Vec3, Vec3, Option<GlossyLobe>)>,
     nodes: [u32; NodeMemo::CAPACITY],
     values: [Option<([f32; 2], [u32; 2])>; NodeMemo::CAPACITY],
 }
@@ -470,6 +473,7 @@ impl Default for NodeMemo {
     fn default() -> Self {
         NodeMemo {
             len: 0,
+            key: None,
             nodes: [u32::MAX; NodeMemo::CAPACITY],
             values: [None; NodeMemo::CAPACITY],
         }
@@ -479,6 +483,16 @@ impl Default for NodeMemo {
 impl NodeMemo {
     /// How many nodes it remembers.
     pub const CAPACITY: usize = 8;
+
+    /// Starts a walk at `sp` with `lobe`: forgets everything if the memo was filled elsewhere.
+    #[inline]
+    fn bind(&mut self, sp: &ShadingPoint, lobe: Option<&GlossyLobe>) {
+        let key = Some((sp.p, sp.n, lobe.copied()));
+        if self.key != key {
+            self.key = key;
+            self.len = 0;
+        }
+    }
 
     #[inline]
     fn get(&self, node: usize) -> Option<Option<([f32; 2], [usize; 2])>> {
@@ -808,7 +822,7 @@ impl LightBvh {
     }
 
     /// [`LightBvh::sample_lobe`] with the child probabilities of the nodes it visits taken from
-    /// (and left in) `memo`, which must belong to this `sp` and `lobe`.
+    /// (and left in) `memo` (a memo of another point or lobe starts over).
     pub fn sample_lobe_memo(
         &self,
         sp: &ShadingPoint,
@@ -836,8 +850,9 @@ impl LightBvh {
     /// The [cluster](self#clusters) that the draw of `u` at `sp` with `lobe` falls in: the
     /// cluster of the light [`LightBvh::sample_lobe`] returns, or, for a draw that returns no
     /// light, the cluster whose node it passed before two children of importance 0 stopped it.
-    /// `None` for a light at infinity, a draw stopped above every cluster, and a NaN `u`. The
-    /// child probabilities come from (and stay in) `memo`, which must belong to `sp` and `lobe`.
+    /// `None` for a light at infinity, a draw stopped above every cluster, a single root light of
+    /// importance 0 at `sp`, and a NaN `u`. The child probabilities come from (and stay in)
+    /// `memo` (a memo of another point or lobe starts over).
     pub fn cluster_of_draw_lobe(
         &self,
         sp: &ShadingPoint,
@@ -876,6 +891,9 @@ impl LightBvh {
             return Walk::Dead;
         }
         u = ((u - p_inf) / (1.0 - p_inf)).min(ONE_MINUS_EPSILON);
+        if let Some(memo) = memo.as_deref_mut() {
+            memo.bind(sp, lobe);
+        }
         let mut pmf = self.p_tree;
         let mut node = 0;
         let mut searching = true;
@@ -944,7 +962,7 @@ impl LightBvh {
     }
 
     /// [`LightBvh::pmf_lobe`] with the child probabilities of the nodes on the way taken from
-    /// (and left in) `memo`, which must belong to this `sp` and `lobe`.
+    /// (and left in) `memo` (a memo of another point or lobe starts over).
     pub fn pmf_lobe_memo(
         &self,
         sp: &ShadingPoint,
@@ -991,6 +1009,9 @@ impl LightBvh {
         depth: u32,
         mut memo: Option<&mut NodeMemo>,
     ) -> f32 {
+        if let Some(memo) = memo.as_deref_mut() {
+            memo.bind(sp, lobe);
+        }
         let mut pmf = self.p_tree;
         let mut node = 0;
         let mut searching = true;
@@ -1011,7 +1032,7 @@ impl LightBvh {
     /// `out[k] = P_k(x)`, the probability that the descent at `sp` with `lobe` passes the node
     /// of [cluster](self#clusters) k, for `k < out.len()` (0 beyond the last cluster). A
     /// cluster that is a single light has its light's pmf ([`LightBvh::pmf_lobe`]). The child
-    /// probabilities come from (and stay in) `memo`, which must belong to `sp` and `lobe`.
+    /// probabilities come from (and stay in) `memo` (a memo of another point or lobe starts over).
     pub fn cluster_masses_lobe(
         &self,
         sp: &ShadingPoint,

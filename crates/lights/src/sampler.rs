@@ -15,21 +15,23 @@ use veach_sampling::AliasTable;
 /// | `bvh`     | the light BVH's importance product ([`crate::light_bvh`]) | yes          |
 /// | `bvh-bsdf` | the same, each importance times a bound of the BRDF's glossy lobe ([`GlossyLobe`]) | yes, and the BSDF |
 ///
-/// The default is `bvh-bsdf` (`cargo bench --bench variance -- --lights`, 16 spp, 8 seeds,
-/// light-only): relMSE 0.006× power selection's on `assets/parking-lot` outside the pixels that
-/// see a lamp (`bvh` 0.007×; on the glass front 0.009× against 0.060×), and on the tessellated
-/// lecture scene 0.59× of the median image-wide (`bvh` 0.83×), at 2× to 2.5× the time per
-/// sample; both BVHs lose to power on that scene's sharpest plate (see the README).
+/// The default is `bvh`, measured under the default estimator (MIS balance 1 + 1, Sobol, 64 spp,
+/// 8 seeds; `cargo bench --bench variance -- --lights --rows='veach-mis 1+1,…'`): image-wide
+/// relMSE 0.79× power selection's on `assets/veach-mis`, 0.51× on the tessellated lecture scene,
+/// 0.28× on `assets/parking-lot`, where `bvh-bsdf` reaches 2.17×, 0.64× and 0.28×. The lobe
+/// term pays for light-only sampling and on rough glossy receivers, but on sharp lobes it puts
+/// the light samples on the light that BSDF sampling already covers, and starves the rest
+/// (the two sharpest lecture plates: 2.1× and 2.7× power's relMSE). See the README.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum LightSelection {
     /// Every light with probability `1/n`.
     Uniform,
     /// Proportional to power.
     Power,
-    /// The light BVH of Conty Estevez & Kulla 2018.
-    Bvh,
-    /// The light BVH with the BSDF-aware importance of [`GlossyLobe`] (the default).
+    /// The light BVH of Conty Estevez & Kulla 2018 (the default).
     #[default]
+    Bvh,
+    /// The light BVH with the BSDF-aware importance of [`GlossyLobe`].
     BvhBsdf,
 }
 
@@ -278,7 +280,7 @@ impl LightSampler {
 
     /// `out[l] = pmf_at_lobe(sp, lobe, l)` for the lights `l < out.len()` (0 beyond the last
     /// light), bit for bit; the light BVH computes the nodes their paths share once, through
-    /// `memo` ([`NodeMemo`], which must belong to this `sp` and `lobe`).
+    /// `memo` ([`NodeMemo`]: a memo of another point or lobe starts over).
     #[inline]
     pub fn pmfs_at_lobe(
         &self,
@@ -300,7 +302,7 @@ impl LightSampler {
     }
 
     /// The light group of light `index`, for a control variate per group of lights (optimal
-    /// MIS): with the light BVH, its [cluster](crate::LightBvh#clusters) (`None` for lights at
+    /// MIS): with the light BVH, its [cluster](crate::light_bvh#clusters) (`None` for lights at
     /// infinity and lights never chosen); with power and uniform selection, the light's index
     /// itself (lights in the order of the scene). A consumer with G groups keeps groups
     /// `0 … G − 2` and merges the rest, `None` included, into the last.

@@ -576,7 +576,7 @@ fn test_lobe(sp: &ShadingPoint) -> Option<GlossyLobe> {
 /// `pmfs_at_lobe` (several lights' pmfs, the nodes their paths share walked once) is
 /// `pmf_at_lobe` of each light bit for bit, with and without a lobe, for every selection kind,
 /// and 0 beyond the last light; and a [`NodeMemo`] shared by light draws and pmfs at one point
-/// (what the estimators do) changes no draw and no pmf.
+/// (what the estimators do), or by all points and lobes, changes no draw and no pmf.
 #[test]
 fn pmfs_of_several_lights_are_each_lights_pmf() {
     let lights = many_lights();
@@ -587,6 +587,9 @@ fn pmfs_of_several_lights_are_each_lights_pmf() {
         LightSampler::power(&lights).unwrap(),
         LightSampler::uniform(n).unwrap(),
     ] {
+        // One memo shared by every point and lobe of the loop, which must start over at each,
+        // beside a fresh one per (point, lobe).
+        let mut across = NodeMemo::default();
         for (name, sp) in points() {
             let ward = test_lobe(&sp);
             for lobe in [None, ward.as_ref()] {
@@ -598,6 +601,12 @@ fn pmfs_of_several_lights_are_each_lights_pmf() {
                     let alone = sampler.sample_at_lobe(&sp, lobe, u);
                     let bits = |s: Option<(usize, f32)>| s.map(|(l, p)| (l, p.to_bits()));
                     assert_eq!(bits(shared), bits(alone), "{name}: draw at u = {u}");
+                    let reused = sampler.sample_at_lobe_memo(&sp, lobe, u, &mut across);
+                    assert_eq!(
+                        bits(reused),
+                        bits(alone),
+                        "{name}: draw at u = {u}, old memo"
+                    );
                 }
                 let mut all = vec![f32::NAN; n + 3];
                 sampler.pmfs_at_lobe(&sp, lobe, &mut all, &mut memo);
@@ -606,6 +615,8 @@ fn pmfs_of_several_lights_are_each_lights_pmf() {
                         let alone = sampler.pmf_at_lobe(&sp, lobe, i);
                         let shared = sampler.pmf_at_lobe_memo(&sp, lobe, i, &mut memo);
                         assert_eq!(shared.to_bits(), alone.to_bits(), "{name}: light {i}");
+                        let reused = sampler.pmf_at_lobe_memo(&sp, lobe, i, &mut across);
+                        assert_eq!(reused.to_bits(), alone.to_bits(), "{name}: light {i}, old");
                         alone
                     } else {
                         0.0
@@ -723,4 +734,57 @@ fn clusters_partition_the_draws_and_their_masses_are_the_draws_fractions() {
         }
     }
     assert!(stopped_in_a_cluster > 0, "no draw stopped inside a cluster");
+}
+
+/// A tree of a single light is one cluster, the root leaf: where the light faces away from the
+/// point its importance is 0, its mass 0, and every draw is a draw of no light in no cluster;
+/// where it faces the point, mass 1 and every draw its own.
+#[test]
+fn a_single_light_is_one_cluster_of_its_own_pmf() {
+    // Facing down (−z): it lights the floor point below it, not the roof point above.
+    let lights = vec![tri(
+        [
+            Vec3::new(0.0, 0.0, 3.0),
+            Vec3::new(0.0, 1.0, 3.0),
+            Vec3::new(1.0, 0.0, 3.0),
+        ],
+        5.0,
+    )];
+    let bvh = LightBvh::new(&lights).unwrap();
+    assert_eq!(bvh.cluster_count(), 1);
+    assert_eq!(bvh.cluster(0), Some(0));
+    for (name, sp, lit) in [
+        (
+            "below",
+            ShadingPoint {
+                p: Vec3::new(0.3, 0.3, 0.0),
+                n: Vec3::Z,
+            },
+            true,
+        ),
+        (
+            "above",
+            ShadingPoint {
+                p: Vec3::new(0.3, 0.3, 4.0),
+                n: Vec3::Z,
+            },
+            false,
+        ),
+    ] {
+        let mut memo = NodeMemo::default();
+        let mut mass = [f32::NAN; 2];
+        bvh.cluster_masses_lobe(&sp, None, &mut mass, &mut memo);
+        let expected = if lit { 1.0 } else { 0.0 };
+        assert_eq!(mass, [expected, 0.0], "{name}");
+        assert_eq!(bvh.pmf(&sp, 0), expected, "{name}");
+        for u in [0.0, 0.25, 0.5, 0.999] {
+            let group = bvh.cluster_of_draw_lobe(&sp, None, u, &mut memo);
+            let drawn = bvh.sample(&sp, u);
+            if lit {
+                assert_eq!((group, drawn), (Some(0), Some((0, 1.0))), "{name} u={u}");
+            } else {
+                assert_eq!((group, drawn), (None, None), "{name} u={u}");
+            }
+        }
+    }
 }
