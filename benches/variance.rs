@@ -360,6 +360,7 @@ fn parse_options() -> Option<Options> {
                      --lights       the light-selection / optimal-MIS axis instead\n\
                      --rows=A,B     with --lights: only these rows (parking-lot, parking-lot 256\n\
                                     spp, veach-mis-tess, veach-mis-tess 256 spp, veach-mis,\n\
+                                    veach-mis 1+1, veach-mis-tess 1+1, parking-lot 1+1,\n\
                                     veach-mis optimal, veach-mis-tess optimal,\n\
                                     parking-lot optimal)"
                 );

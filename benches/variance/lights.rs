@@ -7,10 +7,11 @@
 //! cargo bench --bench variance -- --lights [--quick] [--rows=parking-lot,veach-mis-tess,...]
 //! ```
 //!
-//! Rows: `parking-lot`, `parking-lot 256 spp`, `veach-mis-tess`, `veach-mis-tess 256 spp`, `veach-mis`, `veach-mis
-//! optimal`, `veach-mis-tess optimal`, `parking-lot optimal` (`--rows=` takes a comma-separated list of them). The full run took ~12 min on 2
-//! loaded cores, about 4 of them the six references (cached afterwards); `--quick` renders
-//! smaller images against 256-spp references.
+//! Rows: `parking-lot`, `parking-lot 256 spp`, `veach-mis-tess`, `veach-mis-tess 256 spp`,
+//! `veach-mis`, `veach-mis 1+1`, `veach-mis-tess 1+1`, `parking-lot 1+1`, `veach-mis optimal`,
+//! `veach-mis-tess optimal`, `parking-lot optimal` (`--rows=` takes a comma-separated list of
+//! them). The light-only rows took ~12 min on 2 loaded cores, about 4 of them the six
+//! references (cached afterwards); `--quick` renders smaller images against 256-spp references.
 //!
 //! ## What is measured
 //!
@@ -23,6 +24,9 @@
 //!   heavy-tailed (power selection's relMSE of one render *grows* from 256 to 1024 spp, seed 5:
 //!   0.22 → 0.30), so that 16-spp renders mostly miss the rare huge samples and their median
 //!   flatters the estimator with the heavier tail;
+//! * `veach-mis 1+1`, `veach-mis-tess 1+1`, `parking-lot 1+1`: the same three selections under
+//!   the estimator that renders by default, MIS balance 1 + 1, Sobol, 64 spp (which chose the
+//!   default, `bvh`);
 //! * `veach-mis`, `veach-mis-tess` and `parking-lot` optimal: MIS balance 1 + 1 against optimal MIS
 //!   1 + 1 with a control variate per light group and α cross-fitted over folds of the pixel's
 //!   samples (`--mis optimal`), both with the independent sampler (which optimal MIS always
