@@ -242,6 +242,21 @@ impl LightSampler {
         self.pmf_at_lobe(sp, None, index)
     }
 
+    /// The light BVH and the lobe its importance takes (`lobe` for `bvh-bsdf`, `None` for
+    /// `bvh`), or `None` for a selection without a tree.
+    #[inline]
+    fn tree<'a>(
+        &'a self,
+        lobe: Option<&'a GlossyLobe>,
+    ) -> Option<(&'a LightBvh, Option<&'a GlossyLobe>)> {
+        match &self.kind {
+            Kind::Bvh {
+                bvh, bsdf_aware, ..
+            } => Some((bvh, if *bsdf_aware { lobe } else { None })),
+            _ => None,
+        }
+    }
+
     /// [`LightSampler::sample_at`] for a receiver whose BRDF has the glossy `lobe` (the
     /// estimator's [`GlossyLobe`], `None` for a BRDF without one): only `bvh-bsdf` uses it
     /// ([`LightBvh::sample_lobe`]); every other selection returns exactly `sample_at`'s result.
@@ -252,11 +267,9 @@ impl LightSampler {
         lobe: Option<&GlossyLobe>,
         u: f32,
     ) -> Option<(usize, f32)> {
-        match &self.kind {
-            Kind::Bvh {
-                bvh, bsdf_aware, ..
-            } => bvh.sample_lobe(sp, if *bsdf_aware { lobe } else { None }, u),
-            _ => self.sample(u),
+        match self.tree(lobe) {
+            Some((bvh, lobe)) => bvh.sample_lobe(sp, lobe, u),
+            None => self.sample(u),
         }
     }
 
@@ -270,11 +283,9 @@ impl LightSampler {
         u: f32,
         memo: &mut NodeMemo,
     ) -> Option<(usize, f32)> {
-        match &self.kind {
-            Kind::Bvh {
-                bvh, bsdf_aware, ..
-            } => bvh.sample_lobe_memo(sp, if *bsdf_aware { lobe } else { None }, u, memo),
-            _ => self.sample(u),
+        match self.tree(lobe) {
+            Some((bvh, lobe)) => bvh.sample_lobe_memo(sp, lobe, u, memo),
+            None => self.sample(u),
         }
     }
 
@@ -289,11 +300,9 @@ impl LightSampler {
         out: &mut [f32],
         memo: &mut NodeMemo,
     ) {
-        match &self.kind {
-            Kind::Bvh {
-                bvh, bsdf_aware, ..
-            } => bvh.pmfs_lobe(sp, if *bsdf_aware { lobe } else { None }, out, memo),
-            _ => {
+        match self.tree(lobe) {
+            Some((bvh, lobe)) => bvh.pmfs_lobe(sp, lobe, out, memo),
+            None => {
                 for (l, p) in out.iter_mut().enumerate() {
                     *p = self.pmf(l);
                 }
@@ -326,11 +335,9 @@ impl LightSampler {
         out: &mut [f32],
         memo: &mut NodeMemo,
     ) {
-        match &self.kind {
-            Kind::Bvh {
-                bvh, bsdf_aware, ..
-            } => bvh.cluster_masses_lobe(sp, if *bsdf_aware { lobe } else { None }, out, memo),
-            _ => self.pmfs_at_lobe(sp, lobe, out, memo),
+        match self.tree(lobe) {
+            Some((bvh, lobe)) => bvh.cluster_masses_lobe(sp, lobe, out, memo),
+            None => self.pmfs_at_lobe(sp, lobe, out, memo),
         }
     }
 
@@ -347,13 +354,11 @@ impl LightSampler {
         u: f32,
         memo: &mut NodeMemo,
     ) -> Option<u32> {
-        match &self.kind {
-            Kind::Bvh {
-                bvh, bsdf_aware, ..
-            } => bvh
-                .cluster_of_draw_lobe(sp, if *bsdf_aware { lobe } else { None }, u, memo)
+        match self.tree(lobe) {
+            Some((bvh, lobe)) => bvh
+                .cluster_of_draw_lobe(sp, lobe, u, memo)
                 .map(|k| k as u32),
-            _ => self.sample(u).map(|(l, _)| l as u32),
+            None => self.sample(u).map(|(l, _)| l as u32),
         }
     }
 
@@ -361,11 +366,9 @@ impl LightSampler {
     /// `lobe`, bit for bit the pmf it returns with it.
     #[inline]
     pub fn pmf_at_lobe(&self, sp: &ShadingPoint, lobe: Option<&GlossyLobe>, index: usize) -> f32 {
-        match &self.kind {
-            Kind::Bvh {
-                bvh, bsdf_aware, ..
-            } => bvh.pmf_lobe(sp, if *bsdf_aware { lobe } else { None }, index),
-            _ => self.pmf(index),
+        match self.tree(lobe) {
+            Some((bvh, lobe)) => bvh.pmf_lobe(sp, lobe, index),
+            None => self.pmf(index),
         }
     }
 
@@ -379,11 +382,9 @@ impl LightSampler {
         index: usize,
         memo: &mut NodeMemo,
     ) -> f32 {
-        match &self.kind {
-            Kind::Bvh {
-                bvh, bsdf_aware, ..
-            } => bvh.pmf_lobe_memo(sp, if *bsdf_aware { lobe } else { None }, index, memo),
-            _ => self.pmf(index),
+        match self.tree(lobe) {
+            Some((bvh, lobe)) => bvh.pmf_lobe_memo(sp, lobe, index, memo),
+            None => self.pmf(index),
         }
     }
 
