@@ -466,7 +466,8 @@ pub struct NodeMemo {
     len: usize,
     key: Option<(Vec3, Vec3, Option<GlossyLobe>)>,
     nodes: [u32; NodeMemo::CAPACITY],
-    values: [Option<([f32; 2], [u32; 2])>; NodeMemo::CAPACITY],
+    /// The nodes' child probabilities (`None`: both children of importance 0).
+    values: [Option<[f32; 2]>; NodeMemo::CAPACITY],
 }
 
 impl Default for NodeMemo {
@@ -495,18 +496,18 @@ impl NodeMemo {
     }
 
     #[inline]
-    fn get(&self, node: usize) -> Option<Option<([f32; 2], [usize; 2])>> {
+    fn get(&self, node: usize) -> Option<Option<[f32; 2]>> {
         let k = self.nodes[..self.len]
             .iter()
             .position(|&n| n as usize == node)?;
-        Some(self.values[k].map(|(p, c)| (p, [c[0] as usize, c[1] as usize])))
+        Some(self.values[k])
     }
 
     #[inline]
-    fn put(&mut self, node: usize, value: Option<([f32; 2], [usize; 2])>) {
+    fn put(&mut self, node: usize, value: Option<[f32; 2]>) {
         if self.len < Self::CAPACITY {
             self.nodes[self.len] = node as u32;
-            self.values[self.len] = value.map(|(p, c)| (p, [c[0] as u32, c[1] as u32]));
+            self.values[self.len] = value;
             self.len += 1;
         }
     }
@@ -775,13 +776,19 @@ impl LightBvh {
         };
         if *searching {
             if let Some(known) = memo.get(node) {
-                return known;
+                return known.map(|p| (p, self.children(node)));
             }
             *searching = false;
         }
         let p = self.child_probabilities(node, sp, lobe);
-        memo.put(node, p);
+        memo.put(node, p.map(|(p, _)| p));
         p
+    }
+
+    /// The children of interior node `node`: the next node and the one its `index` names.
+    #[inline]
+    fn children(&self, node: usize) -> [usize; 2] {
+        [node + 1, self.nodes[node].index as usize]
     }
 
     /// The probabilities `(P₀, P₁) = (I₀, I₁) / (I₀ + I₁)` of the children of interior node
@@ -793,7 +800,7 @@ impl LightBvh {
         sp: &ShadingPoint,
         lobe: Option<&GlossyLobe>,
     ) -> Option<([f32; 2], [usize; 2])> {
-        let children = [node + 1, self.nodes[node].index as usize];
+        let children = self.children(node);
         let i0 = self.nodes[children[0]].bounds.importance(sp, lobe) as f64;
         let i1 = self.nodes[children[1]].bounds.importance(sp, lobe) as f64;
         let sum = i0 + i1;
@@ -937,22 +944,6 @@ impl LightBvh {
     /// it; 0 for a light that is never chosen there, and out of range.
     pub fn pmf(&self, sp: &ShadingPoint, index: usize) -> f32 {
         self.pmf_lobe(sp, None, index)
-    }
-
-    /// `out[l] = pmf_lobe(sp, lobe, l)` for the lights `l < out.len()`, bit for bit, with the
-    /// child probabilities of the nodes their root-to-leaf paths share computed once, through
-    /// `memo` (every path starts at the root): what a control variate over several lights asks at
-    /// every shading point.
-    pub fn pmfs_lobe(
-        &self,
-        sp: &ShadingPoint,
-        lobe: Option<&GlossyLobe>,
-        out: &mut [f32],
-        memo: &mut NodeMemo,
-    ) {
-        for (index, pmf) in out.iter_mut().enumerate() {
-            *pmf = self.pmf_lobe_memo(sp, lobe, index, memo);
-        }
     }
 
     /// The probability that [`LightBvh::sample_lobe`] returns `index` at `sp` with `lobe`, bit

@@ -289,27 +289,6 @@ impl LightSampler {
         }
     }
 
-    /// `out[l] = pmf_at_lobe(sp, lobe, l)` for the lights `l < out.len()` (0 beyond the last
-    /// light), bit for bit; the light BVH computes the nodes their paths share once, through
-    /// `memo` ([`NodeMemo`]: a memo of another point or lobe starts over).
-    #[inline]
-    pub fn pmfs_at_lobe(
-        &self,
-        sp: &ShadingPoint,
-        lobe: Option<&GlossyLobe>,
-        out: &mut [f32],
-        memo: &mut NodeMemo,
-    ) {
-        match self.tree(lobe) {
-            Some((bvh, lobe)) => bvh.pmfs_lobe(sp, lobe, out, memo),
-            None => {
-                for (l, p) in out.iter_mut().enumerate() {
-                    *p = self.pmf(l);
-                }
-            }
-        }
-    }
-
     /// The light group of light `index`, for a control variate per group of lights (optimal
     /// MIS): with the light BVH, its [cluster](crate::light_bvh#clusters) (`None` for lights at
     /// infinity and lights never chosen); with power and uniform selection, the light's index
@@ -337,7 +316,11 @@ impl LightSampler {
     ) {
         match self.tree(lobe) {
             Some((bvh, lobe)) => bvh.cluster_masses_lobe(sp, lobe, out, memo),
-            None => self.pmfs_at_lobe(sp, lobe, out, memo),
+            None => {
+                for (l, mass) in out.iter_mut().enumerate() {
+                    *mass = self.pmf(l);
+                }
+            }
         }
     }
 

@@ -21,7 +21,8 @@ use common::pdf_of;
 use glam::Vec3;
 use veach_lights::{
     ConstantEnvironment, DirectionalLight, GlossyLobe, Light, LightBounds, LightBvh, LightSampler,
-    NodeMemo, PointLight, ShadingPoint, SphereLight, SpotLight, TriangleLight, TriangleSampling,
+    LightSelection, NodeMemo, PointLight, ShadingPoint, SphereLight, SpotLight, TriangleLight,
+    TriangleSampling,
 };
 use veach_sampling::Pcg32;
 use veach_sampling::chi2::{SphericalGrid, chi2_from_counts, chi2_test};
@@ -573,12 +574,12 @@ fn test_lobe(sp: &ShadingPoint) -> Option<GlossyLobe> {
     )
 }
 
-/// `pmfs_at_lobe` (several lights' pmfs, the nodes their paths share walked once) is
-/// `pmf_at_lobe` of each light bit for bit, with and without a lobe, for every selection kind,
-/// and 0 beyond the last light; and a [`NodeMemo`] shared by light draws and pmfs at one point
-/// (what the estimators do), or by all points and lobes, changes no draw and no pmf.
+/// A [`NodeMemo`] shared by light draws and pmfs at one point (what the estimators do), or by
+/// all points and lobes, changes no draw and no pmf, bit for bit, with and without a lobe, for
+/// every selection kind; and without a tree the light groups' masses are the lights' pmfs, 0
+/// beyond the last light.
 #[test]
-fn pmfs_of_several_lights_are_each_lights_pmf() {
+fn a_node_memo_changes_no_draw_and_no_pmf() {
     let lights = many_lights();
     let n = lights.len();
     for sampler in [
@@ -609,7 +610,11 @@ fn pmfs_of_several_lights_are_each_lights_pmf() {
                     );
                 }
                 let mut all = vec![f32::NAN; n + 3];
-                sampler.pmfs_at_lobe(&sp, lobe, &mut all, &mut memo);
+                let tree = matches!(
+                    sampler.selection(),
+                    LightSelection::Bvh | LightSelection::BvhBsdf
+                );
+                sampler.group_masses_at_lobe(&sp, lobe, &mut all, &mut memo);
                 for (i, p) in all.iter().enumerate() {
                     let one = if i < n {
                         let alone = sampler.pmf_at_lobe(&sp, lobe, i);
@@ -621,13 +626,15 @@ fn pmfs_of_several_lights_are_each_lights_pmf() {
                     } else {
                         0.0
                     };
-                    assert_eq!(
-                        p.to_bits(),
-                        one.to_bits(),
-                        "{name}: light {i}: {p} vs {one}"
-                    );
+                    if !tree {
+                        assert_eq!(
+                            p.to_bits(),
+                            one.to_bits(),
+                            "{name}: light {i}: {p} vs {one}"
+                        );
+                    }
                 }
-                assert!(all.iter().any(|&p| p > 0.0), "{name}: every pmf 0");
+                assert!(all.iter().any(|&p| p > 0.0), "{name}: every mass 0");
             }
         }
     }
