@@ -608,8 +608,8 @@ pub fn replay_strategy<S: DirectScene>(
             ..*settings
         };
         // The α of sample s is cross-fitted from the pixel's samples of the other folds.
-        let first = settings.part.samples(settings.spp).start;
         let range = settings.part.samples(settings.spp);
+        let first = range.start;
         let groups = estimator.weight.light_groups;
         let mut folds = vec![MisMoments::default(); OPTIMAL_FOLDS as usize];
         for s in range {
