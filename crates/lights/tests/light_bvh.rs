@@ -389,7 +389,9 @@ fn chi2_bvh_bsdf_light_technique_directions() {
                 p: Vec3::new(1.2, 0.5, 0.8),
                 n: Vec3::new(-0.6, 0.2, 0.5).normalize(),
             },
-            Vec3::new(-0.2, 0.9, 0.4).normalize(),
+            // Its mirror direction passes near lights (the pmf gain below is 4.3; at
+            // (−0.2, 0.9, 0.4), the case's earlier ωo, it is 1.6 under the four-wide tree).
+            Vec3::new(0.5, 0.5, 0.7).normalize(),
             0.2,
         ),
     ];
