@@ -128,6 +128,10 @@ struct NodeRay {
     /// `TRI_SLACK / |d|_inf`: scales a node's extent seen from the origin into the triangle
     /// test's `t` error allowance.
     tri_slack: f32,
+    /// The CPU has AVX2: the node test takes all eight children in one pass of eight lanes
+    /// ([`NodeRay::intersect_node_avx2`], the same arithmetic per lane).
+    #[cfg(target_arch = "x86_64")]
+    avx2: bool,
 }
 
 impl NodeRay {
@@ -148,6 +152,8 @@ impl NodeRay {
             neg,
             oct_inv4,
             tri_slack: TRI_SLACK / dir.abs().max_element(),
+            #[cfg(target_arch = "x86_64")]
+            avx2: std::arch::is_x86_feature_detected!("avx2"),
         }
     }
 
@@ -156,6 +162,18 @@ impl NodeRay {
     /// leaf triangles in the low 24 bits).
     #[inline(always)]
     fn intersect_node(&self, node: &CwBvhNode, t_max: f32, oct_inv4: u32) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set only where the CPU has AVX2.
+            return unsafe { self.intersect_node_avx2(node, t_max, oct_inv4) };
+        }
+        self.intersect_node_4(node, t_max, oct_inv4)
+    }
+
+    /// The node's grid in this ray's slab terms: the scale `e` of a quantised coordinate and the
+    /// widened offsets `p_lo`, `p_hi` (see the module docs), shared by both node tests.
+    #[inline(always)]
+    fn node_slabs(&self, node: &CwBvhNode) -> (Vec3A, Vec3A, Vec3A) {
         let ext = node.compute_extent();
         let e = ext * self.inv_dir;
         let po = Vec3A::from(node.p) - self.origin;
@@ -163,8 +181,81 @@ impl NodeRay {
         // Slab rounding (per axis) + the triangle test's own t error (shared by all axes).
         let reach = (po.abs() + ext * 255.0).max_element() * self.tri_slack;
         let slack = (e.abs() * 255.0 + p.abs()) * NODE_SLACK + Vec3A::splat(reach);
-        let p_lo = p - slack;
-        let p_hi = p + slack;
+        (e, p - slack, p + slack)
+    }
+
+    /// [`NodeRay::intersect_node`] in eight AVX2 lanes: per lane exactly the four-lane test's
+    /// operations (u8 → f32, one multiply and one add per slab end, the same max/min order and
+    /// NaN rule, an ordered ≤), so the hit mask is the same bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn intersect_node_avx2(&self, node: &CwBvhNode, t_max: f32, oct_inv4: u32) -> u32 {
+        use core::arch::x86_64::*;
+        let (e, p_lo, p_hi) = self.node_slabs(node);
+        let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
+        // SAFETY: AVX2 is enabled for this function; the load reads exactly the 8 bytes of one
+        // array.
+        let q = |v: &[u8; 8]| unsafe {
+            _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(
+                v.as_ptr() as *const __m128i
+            )))
+        };
+        let slab = |lo: __m256, hi: __m256, neg: bool, e: f32, p_lo: f32, p_hi: f32| {
+            let (near, far) = if neg { (hi, lo) } else { (lo, hi) };
+            let e = _mm256_set1_ps(e);
+            (
+                _mm256_add_ps(_mm256_mul_ps(near, e), _mm256_set1_ps(p_lo)),
+                _mm256_add_ps(_mm256_mul_ps(far, e), _mm256_set1_ps(p_hi)),
+            )
+        };
+        let (tx0, tx1) = slab(
+            q(&node.child_min_x),
+            q(&node.child_max_x),
+            self.neg[0],
+            e.x,
+            p_lo.x,
+            p_hi.x,
+        );
+        let (ty0, ty1) = slab(
+            q(&node.child_min_y),
+            q(&node.child_max_y),
+            self.neg[1],
+            e.y,
+            p_lo.y,
+            p_hi.y,
+        );
+        let (tz0, tz1) = slab(
+            q(&node.child_min_z),
+            q(&node.child_max_z),
+            self.neg[2],
+            e.z,
+            p_lo.z,
+            p_hi.z,
+        );
+        // maxps/minps return the second operand where either is NaN, as glam's Vec4 max/min.
+        let t0 = _mm256_max_ps(
+            _mm256_max_ps(tx0, ty0),
+            _mm256_max_ps(tz0, _mm256_setzero_ps()),
+        );
+        let t1 = _mm256_min_ps(
+            _mm256_min_ps(tx1, ty1),
+            _mm256_min_ps(tz1, _mm256_set1_ps(t_max)),
+        );
+        let mut mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32;
+        let mut hit_mask = 0u32;
+        while mask != 0 {
+            let child = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            hit_mask |= extract_byte64(child_bits8, child) << extract_byte64(bit_index8, child);
+        }
+        hit_mask
+    }
+
+    /// [`NodeRay::intersect_node`] in two passes of four SSE lanes (any x86-64, and elsewhere
+    /// glam's `Vec4`).
+    #[inline(always)]
+    fn intersect_node_4(&self, node: &CwBvhNode, t_max: f32, oct_inv4: u32) -> u32 {
+        let (e, p_lo, p_hi) = self.node_slabs(node);
         let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
 
         #[inline(always)]
@@ -213,13 +304,11 @@ impl NodeRay {
             // overflow) drops out instead of culling.
             let t0 = tx0.max(ty0).max(tz0.max(Vec4::ZERO));
             let t1 = tx1.min(ty1).min(tz1.min(Vec4::splat(t_max)));
-            let mask = t0.cmple(t1).bitmask();
-            for j in 0..4 {
-                if mask & (1 << j) != 0 {
-                    let child = i * 4 + j;
-                    hit_mask |=
-                        extract_byte64(child_bits8, child) << extract_byte64(bit_index8, child);
-                }
+            let mut mask = t0.cmple(t1).bitmask();
+            while mask != 0 {
+                let child = i * 4 + mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                hit_mask |= extract_byte64(child_bits8, child) << extract_byte64(bit_index8, child);
             }
         }
         hit_mask
@@ -719,4 +808,106 @@ fn max_depth(bvh: &CwBvh) -> usize {
         }
     }
     max
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A uniform f32 in [0, 1) from SplitMix64.
+    fn uniform(state: &mut u64) -> f32 {
+        *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u32 << 24) as f32
+    }
+
+    /// The eight-lane AVX2 node test returns the four-lane test's hit mask, bit for bit, on every
+    /// node of a real tree (a noisy soup and a fine grid), for rays from inside and outside it
+    /// in every octant, axis-parallel directions (clamped components), t_max from 0 to
+    /// infinite; and it is the one the traversal uses where the CPU has AVX2. (NaN slabs, which
+    /// the two tests' operand order also treats alike, need a non-finite origin, which no query
+    /// lets through to the node test.)
+    #[test]
+    fn eight_lane_node_test_is_the_four_lane_test_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !std::arch::is_x86_feature_detected!("avx2") {
+                eprintln!("no AVX2 on this CPU: only the four-lane node test exists here");
+                return;
+            }
+            let mut state = 17u64;
+            let mut soup = Vec::new();
+            for _ in 0..3000 {
+                let c = Vec3::new(
+                    uniform(&mut state),
+                    uniform(&mut state),
+                    uniform(&mut state),
+                ) * 4.0
+                    - 2.0;
+                let mut v = || {
+                    c + Vec3::new(
+                        uniform(&mut state),
+                        uniform(&mut state),
+                        uniform(&mut state),
+                    ) * 0.2
+                };
+                soup.push([v(), v(), v()]);
+            }
+            let mut grid = Vec::new();
+            for i in 0..60 {
+                for j in 0..60 {
+                    let p = |a: usize, b: usize| Vec3::new(a as f32 * 0.1, b as f32 * 0.1, 1.0);
+                    grid.push([p(i, j), p(i + 1, j), p(i, j + 1)]);
+                    grid.push([p(i + 1, j), p(i + 1, j + 1), p(i, j + 1)]);
+                }
+            }
+            let (mut compared, mut hits) = (0usize, 0usize);
+            for tris in [soup, grid] {
+                let bvh = Bvh::build(&tris);
+                assert!(bvh.packed.is_none() && bvh.cwbvh.nodes.len() > 10);
+                for k in 0..4000 {
+                    let o = Vec3::new(
+                        uniform(&mut state),
+                        uniform(&mut state),
+                        uniform(&mut state),
+                    ) * 8.0
+                        - 4.0;
+                    // Aimed near a random triangle, so that the nodes above it are hit.
+                    let tri = &tris[(uniform(&mut state) * tris.len() as f32) as usize];
+                    let target = (tri[0] + tri[1] + tri[2]) / 3.0
+                        + Vec3::new(
+                            uniform(&mut state),
+                            uniform(&mut state),
+                            uniform(&mut state),
+                        ) * 0.02;
+                    let mut d = target - o;
+                    match k % 7 {
+                        0 => d.x = 0.0,
+                        1 => (d.y, d.z) = (-0.0, 0.0),
+                        _ => {}
+                    }
+                    if d == Vec3::ZERO {
+                        d = Vec3::Z;
+                    }
+                    // t_max = 0 hits exactly the boxes around the origin (t0 = t1 = 0: the
+                    // test is ≤, not <).
+                    let t_max = [f32::INFINITY, 1e-3, 0.0, uniform(&mut state) * 6.0][k % 4];
+                    let nr = NodeRay::new(o, d);
+                    assert!(nr.avx2, "the traversal must take the eight-lane test here");
+                    for node in &bvh.cwbvh.nodes {
+                        let four = nr.intersect_node_4(node, t_max, nr.oct_inv4);
+                        // SAFETY: AVX2 was detected above.
+                        let eight = unsafe { nr.intersect_node_avx2(node, t_max, nr.oct_inv4) };
+                        assert_eq!(four, eight, "ray {k} o={o} d={d} t_max={t_max}");
+                        compared += 1;
+                        hits += usize::from(four != 0);
+                    }
+                }
+            }
+            // Both outcomes occur often: the comparison is not of empty masks.
+            assert!(hits > 20_000 && hits < compared, "{hits} of {compared}");
+        }
+    }
 }
