@@ -6,7 +6,7 @@ use common::*;
 use glam::Vec3;
 use veach_accel::{Bvh, Hit, Ray, WatertightRay, intersect_triangle};
 
-/// `f32::next_up` / `next_down` (stable only since 1.86; the MSRV is 1.85), for positive
+/// `f32::next_up` / `next_down` (kept from when the MSRV, 1.85, lacked them), for positive
 /// finite values.
 trait NextFloat {
     fn next_up_(self) -> Self;

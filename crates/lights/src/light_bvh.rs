@@ -18,8 +18,9 @@
 //! with d the distance from x to the centre of B, clamped below by the radius r of B's
 //! bounding sphere; θ_b the half-angle of the cone of directions from x that hits that sphere
 //! (`sin θ_b = r/d`, π where x lies inside it); θ_w the angle between `w` and the direction
-//! from the centre to x; `θ' = max(0, θ_w − θ_o − θ_b)`, and I = 0 if `θ' ≥ θ_e` (no emitter in
-//! B faces x); θ_i the angle between n and the direction from x to the centre, and
+//! from the centre to x; `θ' = max(0, θ_w − θ_o − θ_b)`, and I = 0 if `θ' > θ_e` (no emitter in
+//! B faces x; the emission cone is closed, so a spot light with a hard edge, θ_e = 0, still
+//! lights the points inside its cone, where θ' = 0); θ_i the angle between n and the direction from x to the centre, and
 //! `cos θ'_i = cos max(0, θ_i − θ_b)`, with I = 0 if `θ'_i ≥ π/2` (B lies entirely below x's
 //! horizon). For n = 0 the last factor is 1. Unlike pbrt-v4, which takes |cos θ_i| (its
 //! surfaces may transmit), the horizon is one-sided: every BSDF of veach reflects only, on the
@@ -348,7 +349,7 @@ impl NodeBounds {
             let cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
             let sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, self.cos_theta_o);
             let cos_p = cos_sub_clamped(sin_x, cos_x, sin_b, cos_b);
-            if cos_p <= self.cos_theta_e {
+            if cos_p < self.cos_theta_e {
                 return 0.0;
             }
             importance *= cos_p;
@@ -489,7 +490,7 @@ impl Bounds4 {
         let cos_x = cos_sub_clamped4(sin_w, cos_w, sin_o, cos_o);
         let sin_x = sin_sub_clamped4(sin_w, cos_w, sin_o, cos_o);
         let cos_p = cos_sub_clamped4(sin_x, cos_x, sin_b, cos_b);
-        let mut zero = outside & cos_p.cmple(self.cos_theta_e);
+        let mut zero = outside & cos_p.cmplt(self.cos_theta_e);
         let mut angular = importance * cos_p;
         if sp.n != Vec3::ZERO {
             let n = sp.n;
@@ -1323,5 +1324,23 @@ mod tests {
         assert_eq!(counts, [n / 4, 0, n / 2, n / 4]);
         assert_eq!(choose(&p, ONE_MINUS_EPSILON).0, 3);
         assert_eq!(choose(&[0.0, 1.0, 0.0, 0.0], 0.0), (1, 0.0));
+    }
+
+    /// The rounding gap above the f64 sum of the probabilities goes to the last lane of positive
+    /// probability, remapped to the top of its interval (never to an empty lane, never wrapped
+    /// to the bottom of the lane), and the intervals are half-open: a `u` on a boundary starts
+    /// the next lane of positive probability, remapped to 0.
+    #[test]
+    fn choose_gives_the_rounding_gap_to_the_last_positive_lane_and_boundaries_to_the_next() {
+        let below_half = f32::from_bits(0.5f32.to_bits() - 1);
+        let p = [0.5, below_half, 0.0, 0.0];
+        assert!(
+            0.5 + below_half as f64 <= ONE_MINUS_EPSILON,
+            "no rounding gap to test"
+        );
+        assert_eq!(choose(&p, ONE_MINUS_EPSILON), (1, ONE_MINUS_EPSILON));
+        let p = [0.25, 0.0, 0.5, 0.25];
+        assert_eq!(choose(&p, 0.25), (2, 0.0));
+        assert_eq!(choose(&p, 0.75), (3, 0.0));
     }
 }

@@ -797,3 +797,105 @@ fn a_single_light_is_one_cluster_of_its_own_pmf() {
         }
     }
 }
+
+/// A memo filled at a point is not reused at the same point with another normal: every draw
+/// and every pmf there is the one computed without a memo, bit for bit.
+#[test]
+fn a_node_memo_starts_over_at_the_same_point_with_another_normal() {
+    let lights = many_lights();
+    let bvh = LightBvh::new(&lights).unwrap();
+    let bits = |s: Option<(usize, f32)>| s.map(|(l, p)| (l, p.to_bits()));
+    for (name, sp) in points() {
+        let mut memo = NodeMemo::default();
+        for n in [sp.n, -sp.n, Vec3::ZERO, sp.n] {
+            let sp = ShadingPoint { p: sp.p, n };
+            for k in 0..64 {
+                let u = (k as f32 + 0.5) / 64.0;
+                let shared = bvh.sample_lobe_memo(&sp, None, u, &mut memo);
+                assert_eq!(bits(shared), bits(bvh.sample(&sp, u)), "{name} n={n} u={u}");
+            }
+            for l in 0..lights.len() {
+                let shared = bvh.pmf_lobe_memo(&sp, None, l, &mut memo);
+                assert_eq!(
+                    shared.to_bits(),
+                    bvh.pmf(&sp, l).to_bits(),
+                    "{name} n={n} light {l}"
+                );
+            }
+        }
+    }
+}
+
+/// The root's cut is by power: four far-apart groups of small triangles, of slightly unequal
+/// powers (every pair of groups outweighs every single group), are the four clusters, one each.
+#[test]
+fn four_far_apart_groups_of_lights_are_the_four_clusters() {
+    let mut lights = Vec::new();
+    let mut group = Vec::new();
+    let corners = [
+        (-50.0, -50.0, 1.0),
+        (50.0, -50.0, 1.1),
+        (-50.0, 50.0, 1.2),
+        (50.0, 50.0, 1.3),
+    ];
+    for (g, (x, y, l)) in corners.into_iter().enumerate() {
+        for i in 0..4 {
+            for j in 0..4 {
+                let corner = Vec3::new(x + 0.5 * i as f32, y + 0.5 * j as f32, 10.0);
+                quad(&mut lights, corner, 0.5 * Vec3::Y, 0.5 * Vec3::X, l);
+            }
+        }
+        group.resize(lights.len(), g);
+    }
+    let bvh = LightBvh::new(&lights).unwrap();
+    assert_eq!(bvh.cluster_count(), LightBvh::CLUSTERS);
+    let first = |g: usize| group.iter().position(|&x| x == g).unwrap();
+    let cluster_of_group: Vec<usize> = (0..4).map(|g| bvh.cluster(first(g)).unwrap()).collect();
+    for (i, &g) in group.iter().enumerate() {
+        assert_eq!(
+            bvh.cluster(i),
+            Some(cluster_of_group[g]),
+            "light {i} of group {g}"
+        );
+    }
+    let mut distinct = cluster_of_group.clone();
+    distinct.sort();
+    distinct.dedup();
+    assert_eq!(
+        distinct.len(),
+        4,
+        "clusters of the groups: {cluster_of_group:?}"
+    );
+}
+
+/// A spot light with a hard edge (inner = outer cone angle, so θ_e = 0) lights the point
+/// straight below it, so the BVH must be able to choose it there (an importance test of
+/// `θ' ≥ θ_e` gave it probability 0 everywhere); outside its cone it is never chosen.
+#[test]
+fn a_hard_edged_spot_light_is_chosen_inside_its_cone() {
+    let lights: Vec<Light> = vec![
+        SpotLight::new(
+            Vec3::new(0.0, 0.0, 3.0),
+            -Vec3::Z,
+            Vec3::splat(5.0),
+            0.4,
+            0.4,
+            None,
+        )
+        .into(),
+    ];
+    let bvh = LightBvh::new(&lights).unwrap();
+    let below = ShadingPoint {
+        p: Vec3::ZERO,
+        n: Vec3::Z,
+    };
+    assert_eq!(bvh.pmf(&below, 0), 1.0, "inside the cone");
+    assert_eq!(bvh.sample(&below, 0.5), Some((0, 1.0)));
+    // 60° off the axis, far outside the 0.4 rad cone.
+    let aside = ShadingPoint {
+        p: Vec3::new(3.0 * 3f32.sqrt(), 0.0, 0.0),
+        n: Vec3::Z,
+    };
+    assert_eq!(bvh.pmf(&aside, 0), 0.0, "outside the cone");
+    assert_eq!(bvh.sample(&aside, 0.5), None);
+}
