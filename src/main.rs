@@ -18,6 +18,27 @@ use veach_lights::{Light, LightSelection};
 use veach_sampling::SamplerKind;
 use veach_scene::{EnvironmentOptions, LoadOptions, Scene, TriangleSampling};
 
+/// `println!` that does not panic when stdout is a closed pipe (`veach compare A B | head -1`):
+/// the rest of the output is dropped quietly; any other write error ends the process with a
+/// message and status 1.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        say_args(format_args!($($arg)*))
+    };
+}
+
+fn say_args(args: std::fmt::Arguments) {
+    use std::io::Write;
+    match writeln!(std::io::stdout().lock(), "{args}") {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+        Err(e) => {
+            eprintln!("veach: error: cannot write to standard output: {e}");
+            std::process::exit(1);
+        }
+    }
+}
+
 /// veach: direct illumination by multiple importance sampling (Veach & Guibas 1995).
 #[derive(Parser)]
 #[command(version, about)]
@@ -566,30 +587,38 @@ fn render(args: RenderArgs) -> Result<()> {
             ..Default::default()
         };
         let r = replay_strategy(traced, camera, strategy, &settings, (x, y, sample));
-        println!(
+        say!(
             "pixel ({x}, {y}) sample {sample}, seed {}, sampler {}, strategy {strategy:?}",
-            args.seed, sampler
+            args.seed,
+            sampler
         );
-        println!("camera ray: origin {} dir {}", r.origin, r.dir);
+        say!("camera ray: origin {} dir {}", r.origin, r.dir);
         match &r.hit {
-            Some(h) => println!(
+            Some(h) => say!(
                 "hit: t {} p {} ng {} primitive {} uv {} light {:?}",
-                h.t, h.p, h.ng, h.primitive, h.uv, h.light
+                h.t,
+                h.p,
+                h.ng,
+                h.primitive,
+                h.uv,
+                h.light
             ),
-            None => println!("hit: none"),
+            None => say!("hit: none"),
         }
-        println!("emitted: {}", r.emitted);
-        println!("direct: {}", r.direct.radiance);
-        println!(
+        say!("emitted: {}", r.emitted);
+        say!("direct: {}", r.direct.radiance);
+        say!(
             "  light technique: weighted {} unweighted {}",
-            r.direct.weighted.light, r.direct.unweighted.light
+            r.direct.weighted.light,
+            r.direct.unweighted.light
         );
-        println!(
+        say!(
             "  bsdf technique:  weighted {} unweighted {}",
-            r.direct.weighted.bsdf, r.direct.unweighted.bsdf
+            r.direct.weighted.bsdf,
+            r.direct.unweighted.bsdf
         );
         let total = r.emitted + r.direct.radiance;
-        println!(
+        say!(
             "sample value: {total}{}",
             if total.is_finite() {
                 ""
@@ -1008,13 +1037,13 @@ fn info(scene: PathBuf, sky: Option<Vec3>) -> Result<()> {
     let start = Instant::now();
     let (loaded, lighting) = veach::load_lit(&scene, &options)?;
     let load_time = start.elapsed();
-    println!("{}", describe(&loaded, lighting)?);
+    say!("{}", describe(&loaded, lighting)?);
     let start = Instant::now();
     let bvh = veach::accel::Bvh::build(&loaded.triangles);
     let build_time = start.elapsed();
     drop(bvh);
-    println!("load time: {:.3} s", load_time.as_secs_f64());
-    println!("bvh build time: {:.3} s", build_time.as_secs_f64());
+    say!("load time: {:.3} s", load_time.as_secs_f64());
+    say!("bvh build time: {:.3} s", build_time.as_secs_f64());
     Ok(())
 }
 
@@ -1029,14 +1058,20 @@ fn compare(a: PathBuf, b: PathBuf, json: bool, region: Option<[usize; 4]>) -> Re
         .with_context(|| format!("{} vs {}", a.display(), b.display()))?;
     // Seven significant digits (f32 images: more would be noise), in scientific notation.
     if json {
-        println!(
+        say!(
             "{{\"mse\": {:.6e}, \"rel_mse\": {:.6e}, \"mean_abs_rel\": {:.6e}, \"max_abs_diff\": {:.6e}}}",
-            c.mse, c.rel_mse, c.mean_abs_rel, c.max_abs_diff
+            c.mse,
+            c.rel_mse,
+            c.mean_abs_rel,
+            c.max_abs_diff
         );
     } else {
-        println!(
+        say!(
             "mse: {:.6e}\nrel_mse: {:.6e}\nmean_abs_rel: {:.6e}\nmax_abs_diff: {:.6e}",
-            c.mse, c.rel_mse, c.mean_abs_rel, c.max_abs_diff
+            c.mse,
+            c.rel_mse,
+            c.mean_abs_rel,
+            c.max_abs_diff
         );
     }
     Ok(())

@@ -362,3 +362,47 @@ fn env_flag_replaces_the_toml_environment() {
         assert!(stderr.contains("--env <ENV>"), "{flag}: {stderr}");
     }
 }
+
+/// Output into a closed pipe (`veach compare A B | head -1`, `veach info … | head`) is dropped
+/// quietly: status 0 and no panic (`println!` panics on EPIPE, as Rust ignores SIGPIPE).
+#[test]
+fn a_closed_stdout_pipe_is_not_a_panic() {
+    let dir = scratch("cli-pipe");
+    let exr = dir.join("a.exr");
+    let out = veach()
+        .args([
+            "render",
+            &asset("veach-mis/scene.toml"),
+            "--width",
+            "8",
+            "--height",
+            "4",
+            "--spp",
+            "1",
+            "-q",
+            "-o",
+        ])
+        .arg(&exr)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let scene = asset("veach-mis/scene.toml");
+    let exr = exr.to_string_lossy().into_owned();
+    for args in [
+        vec!["compare", exr.as_str(), exr.as_str()],
+        vec!["info", scene.as_str()],
+    ] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        // Closed before the child writes anything: every write fails with EPIPE.
+        drop(reader);
+        let out = veach()
+            .args(&args)
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}
