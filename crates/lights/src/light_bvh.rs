@@ -39,7 +39,7 @@
 //! one pass of four-lane arithmetic gives all their importances (bit for bit the importance
 //! above, lane by lane), and a descent visits half the levels of the binary tree. (Measured
 //! against the binary tree on the lecture's scene with GGX plates, one thread: 8 % less
-//! render time; 5120 triangle emitters: 20 %.)
+//! render time; 5120 triangle emitters: 19 %.)
 //!
 //! ## Sampling and pmf
 //! pbrt-v4's treatment of lights at infinity is kept: the n_∞ infinite lights with positive
