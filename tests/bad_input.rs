@@ -613,11 +613,11 @@ fn base64(bytes: &[u8]) -> String {
 /// A GLB container (glTF 2.0 §4.4) of a JSON chunk and a BIN chunk.
 fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
     let mut j = json.as_bytes().to_vec();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let mut b = bin.to_vec();
-    while b.len() % 4 != 0 {
+    while !b.len().is_multiple_of(4) {
         b.push(0);
     }
     let total = 12 + 8 + j.len() + 8 + b.len();
@@ -716,7 +716,7 @@ fn gltf_with_a_missing_bin_is_refused() {
     // A GLB whose buffer refers to a BIN chunk it does not have.
     let json = mesh_gltf(r#""byteLength":44"#, 3, 3);
     let mut j = json.into_bytes();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let mut b = b"glTF".to_vec();

@@ -354,7 +354,7 @@ impl Regions {
             .map(|(region, plate)| match (region, plate) {
                 (Some(r), _) => {
                     let r = &self.regions[*r];
-                    let shade = if r.plate % 2 == 0 { 1.0 } else { 0.45 };
+                    let shade = if r.plate.is_multiple_of(2) { 1.0 } else { 0.45 };
                     COLORS[r.light % COLORS.len()] * shade
                 }
                 (None, Some(_)) => Vec3::splat(0.08),

@@ -10,7 +10,7 @@ use veach_accel::{Bvh, Ray, WatertightRay};
 
 /// Cuts out a checkerboard in barycentric space, plus every third triangle entirely.
 fn accept(prim: u32, b1: f32, b2: f32) -> bool {
-    prim % 3 != 0 && ((b1 * 4.0) as i32 + (b2 * 4.0) as i32) % 2 == 0
+    !prim.is_multiple_of(3) && ((b1 * 4.0) as i32 + (b2 * 4.0) as i32) % 2 == 0
 }
 
 fn brute(tris: &[[Vec3; 3]], ray: &Ray) -> Option<(u32, f32)> {

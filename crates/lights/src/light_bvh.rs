@@ -1250,7 +1250,7 @@ mod tests {
             w: w.normalize_or(Vec3::Z),
             cos_theta_o,
             cos_theta_e: [0.0, 0.5, r.next_f32()][(r.next_u32() % 3) as usize],
-            two_sided: r.next_u32() % 3 == 0,
+            two_sided: r.next_u32().is_multiple_of(3),
         })
     }
 
