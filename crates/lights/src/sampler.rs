@@ -325,10 +325,10 @@ impl LightSampler {
     }
 
     /// The light group ([`LightSampler::light_group`]) that the draw of `u` at `sp` (with
-    /// `lobe`) falls in, also where it chooses no light: the light BVH's draw stopped by two
-    /// children of importance 0 belongs to the cluster it passed
+    /// `lobe`) falls in, also where it chooses no light: the light BVH's draw stopped at a node
+    /// whose children all have importance 0 belongs to the root lane it took
     /// ([`crate::LightBvh::cluster_of_draw_lobe`]). `None`: no group (a light at infinity, a draw
-    /// stopped above every cluster, no light at all).
+    /// stopped at the root, no light at all).
     #[inline]
     pub fn group_of_draw_at_lobe(
         &self,

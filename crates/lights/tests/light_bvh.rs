@@ -670,7 +670,7 @@ fn dead_end_lights() -> Vec<Light> {
 }
 
 /// The clusters partition the draws: over a fine grid of u, the draws that fall in cluster k
-/// (its lights', and those stopped below its node by two children of importance 0) are a
+/// (its lights', and those stopped below its root lane at children all of importance 0) are a
 /// fraction `P_k` (`cluster_masses_lobe`) of [0, 1) — the set of u that reaches a node is an
 /// interval, so the grid's counts are exact up to a few grid steps; a drawn light's cluster is
 /// the draw's; the lights' pmfs in k add up to at most `P_k`. The dead-end scene must stop some
