@@ -11,8 +11,8 @@ use veach::image_io;
 use veach::tonemap::{Display, Exposure, ToneMap};
 use veach::{ImageFormat, Lighting, LookAt, Prepared, RenderOptions};
 use veach_integrator::{
-    FilmLayers, Part, RenderSettings, RussianRoulette, Strategy, WeightKind, render_strategy,
-    replay_strategy,
+    EmitterSplats, FilmLayers, Part, RenderSettings, RussianRoulette, Strategy, WeightKind,
+    render_strategy, replay_strategy,
 };
 use veach_lights::{Light, LightSelection};
 use veach_sampling::SamplerKind;
@@ -210,6 +210,12 @@ struct RenderArgs {
     /// (proportional to power, the default before bvh) or uniform.
     #[arg(long, default_value_t = LightSelection::default())]
     light_sampler: LightSelection,
+    /// Emitters seen directly: "auto" connects one point per emitter (at most one per 16
+    /// pixels) to the camera per sample and combines it with the camera rays by MIS, so that
+    /// lamps smaller than a pixel converge; "off" leaves them to the camera rays; or a number
+    /// of points per sample.
+    #[arg(long, default_value = "auto", value_parser = parse_emitter_splats)]
+    emitter_splats: EmitterSplats,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -301,6 +307,19 @@ enum IntegratorArg {
 /// `--max-depth`: a positive number of bounces, or unbounded.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 struct MaxDepth(Option<u32>);
+
+fn parse_emitter_splats(s: &str) -> Result<EmitterSplats, String> {
+    match s {
+        "auto" => Ok(EmitterSplats::Auto),
+        "off" | "0" => Ok(EmitterSplats::Off),
+        _ => match s.parse::<u32>() {
+            Ok(k) => Ok(EmitterSplats::PerSample(k)),
+            _ => Err(format!(
+                "'{s}': expected auto, off or a count of points per sample"
+            )),
+        },
+    }
+}
 
 fn parse_depth(s: &str) -> Result<MaxDepth, String> {
     match s {
@@ -584,6 +603,7 @@ fn render(args: RenderArgs) -> Result<()> {
             seed: args.seed,
             pass_spp: 1,
             sampler,
+            emitter_splats: args.emitter_splats,
             ..Default::default()
         };
         let r = replay_strategy(traced, camera, strategy, &settings, (x, y, sample));
@@ -605,7 +625,11 @@ fn render(args: RenderArgs) -> Result<()> {
             ),
             None => say!("hit: none"),
         }
-        say!("emitted: {}", r.emitted);
+        say!(
+            "emitted (camera ray, MIS-weighted against splats): {}",
+            r.emitted
+        );
+        say!("emitter splats landing here: {}", r.splatted);
         say!("direct: {}", r.direct.radiance);
         say!(
             "  light technique: weighted {} unweighted {}",
@@ -617,7 +641,7 @@ fn render(args: RenderArgs) -> Result<()> {
             r.direct.weighted.bsdf,
             r.direct.unweighted.bsdf
         );
-        let total = r.emitted + r.direct.radiance;
+        let total = r.emitted + r.direct.radiance + r.splatted;
         say!(
             "sample value: {total}{}",
             if total.is_finite() {
@@ -652,6 +676,7 @@ fn render(args: RenderArgs) -> Result<()> {
         sampler,
         part: args.part.unwrap_or(Part::WHOLE),
         layers: film_layers(&args.aov),
+        emitter_splats: args.emitter_splats,
     };
     let scene_bytes = std::fs::read(&args.scene)
         .with_context(|| format!("{}: cannot read", args.scene.display()))?;
@@ -659,8 +684,13 @@ fn render(args: RenderArgs) -> Result<()> {
         scene_hash: image_io::file_hash(&scene_bytes),
         sampler: sampler.to_string(),
         settings: format!(
-            "camera {}; sky {:?}; env {:?}; triangle sampling {:?}; light sampler {}",
-            args.camera, args.sky, args.env, args.triangle_sampling, args.light_sampler
+            "camera {}; sky {:?}; env {:?}; triangle sampling {:?}; light sampler {}; emitter splats {:?}",
+            args.camera,
+            args.sky,
+            args.env,
+            args.triangle_sampling,
+            args.light_sampler,
+            args.emitter_splats
         ),
         ..image_io::RenderInfo::new(
             args.scene.display().to_string(),

@@ -33,6 +33,8 @@ pub(crate) fn bench_render(c: &mut Criterion, rep: &mut Report) {
         time_limit: None,
         seed: 0,
         pass_spp: 1,
+        // what `veach render` does by default
+        emitter_splats: Default::default(),
     };
     let pools: Vec<(usize, rayon::ThreadPool)> = [1, 2]
         .into_iter()
@@ -160,6 +162,8 @@ pub(crate) fn bench_render_path(c: &mut Criterion, rep: &mut Report) {
         time_limit: None,
         seed: 0,
         pass_spp: 1,
+        // what `veach render` does by default
+        emitter_splats: Default::default(),
     };
     let paths = w as u64 * h as u64 * spp as u64;
     // The counted run: the same render (same seed, so the same paths: every pixel sample has

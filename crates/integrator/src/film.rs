@@ -430,6 +430,28 @@ impl Film {
         }
     }
 
+    /// Whether [`Film::add_splat`] adds `v` (finite and within the fixed-point range).
+    #[inline]
+    pub(crate) fn splat_in_range(v: Vec3) -> bool {
+        in_range(v)
+    }
+
+    /// Adds an emitter splat ([`crate::splat`]) to the pixel's image sum and, when accumulated,
+    /// its [`Layer::Emission`] sum, without counting a sample: a splat belongs to the sample
+    /// index it was drawn for, whose pixel samples are counted. The variance layer is not
+    /// changed. A value beyond the fixed-point range is not added.
+    pub(crate) fn add_splat(&mut self, index: usize, v: Vec3) {
+        if !in_range(v) {
+            return;
+        }
+        let emission = self.layers.slot(Layer::Emission);
+        let sums = &mut self.sums[index * self.stride..(index + 1) * self.stride];
+        add3(&mut sums[0..3], v);
+        if let Some(k) = emission {
+            add3(&mut sums[3 * k..3 * k + 3], v);
+        }
+    }
+
     /// Copies the pixels of `tile` (a film of the same layers) into this film at (`x0`, `y0`).
     pub(crate) fn blit(&mut self, tile: &Film, x0: u32, y0: u32) {
         debug_assert_eq!(self.layers, tile.layers);

@@ -78,6 +78,7 @@ mod path;
 mod render;
 mod scene;
 mod shading;
+pub mod splat;
 mod technique;
 mod weight;
 
@@ -93,6 +94,7 @@ pub use render::{
 };
 pub use scene::{DirectScene, SurfaceHit, SurfaceMaterial};
 pub use shading::ShadingContext;
+pub use splat::EmitterSplats;
 pub use technique::{
     BsdfTechniqueSample, Densities, LightTechniqueSample, PerTechnique, Technique,
     bsdf_technique_sample, light_group_masses, light_technique_draw, light_technique_sample,

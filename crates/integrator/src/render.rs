@@ -2,11 +2,12 @@
 
 use crate::camera::PinholeCamera;
 use crate::estimator::{DirectEstimate, DirectLighting, OneSampleMis};
-use crate::film::{Film, FilmLayers, FilmSample};
+use crate::film::{Film, FilmLayers, FilmSample, fixed};
 use crate::optimal::{LIGHT_GROUPS, MisMoments, OptimalWeight, solve_alpha};
 use crate::path::{PathTracer, RussianRoulette};
 use crate::scene::{DirectScene, SurfaceHit};
 use crate::shading::ShadingContext;
+use crate::splat::{EmitterSplats, SplatPlan};
 use crate::weight::{ArithmeticMean, Balance, Cutoff, Maximum, MisWeight, Power, WeightKind};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -117,6 +118,9 @@ pub struct RenderSettings {
     pub part: Part,
     /// Which layers the film accumulates besides the image (the default: the variance).
     pub layers: FilmLayers,
+    /// How many points on emitters are connected to the camera per sample index, to be
+    /// combined by MIS with the camera rays that see emitters directly ([`crate::splat`]).
+    pub emitter_splats: EmitterSplats,
 }
 
 impl Default for RenderSettings {
@@ -134,6 +138,7 @@ impl Default for RenderSettings {
                 variance: true,
                 ..FilmLayers::IMAGE
             },
+            emitter_splats: EmitterSplats::default(),
         }
     }
 }
@@ -215,8 +220,15 @@ pub struct SampleReplay {
     pub dir: Vec3,
     /// The surface the camera ray hit, if any.
     pub hit: Option<SurfaceHit>,
-    /// Le seen along the camera ray (an emitter, or the environment on a miss).
+    /// Le seen along the camera ray (an emitter, or the environment on a miss), times the
+    /// camera ray's MIS weight against the emitter splats ([`crate::splat`]).
     pub emitted: Vec3,
+    /// What the emitter splats of this sample index add to this pixel (their sum; zero
+    /// without splats). Filled in by [`replay_sample`] and [`replay_strategy`].
+    pub splatted: Vec3,
+    /// `splatted` as the film's fixed-point sum (exact, so that [`SampleReplay::film_value`]
+    /// is bitwise the film's).
+    splatted_fixed: [i128; 3],
     /// The direct-lighting estimate at the hit (zero on a miss).
     pub direct: DirectEstimate,
     /// The BSDF's albedo estimate at the hit (`Bsdf::albedo_hint`; zero on a miss).
@@ -226,6 +238,25 @@ pub struct SampleReplay {
 }
 
 impl SampleReplay {
+    /// The pixel's value in a film of this one sample index: `emitted + direct + splatted`,
+    /// summed in the film's fixed point exactly as [`render`] sums it.
+    pub fn film_value(&self) -> Vec3 {
+        let v = self.emitted + self.direct.radiance;
+        let f = [v.x, v.y, v.z].map(fixed::to_fixed);
+        let c = |i: usize| fixed::fixed_mean(f[i] + self.splatted_fixed[i], 1);
+        Vec3::new(c(0), c(1), c(2))
+    }
+
+    /// Adds splat `v` (one of this sample index's that lands in this pixel).
+    fn add_splat(&mut self, v: Vec3) {
+        if Film::splat_in_range(v) {
+            self.splatted += v;
+            for (sum, c) in self.splatted_fixed.iter_mut().zip(v.to_array()) {
+                *sum += fixed::to_fixed(c);
+            }
+        }
+    }
+
     /// What the film accumulates of this sample.
     #[inline]
     pub fn film_sample(&self) -> FilmSample {
@@ -248,9 +279,8 @@ fn pixel_sample<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
     camera: &PinholeCamera,
     estimator: &E,
     settings: &RenderSettings,
-    x: u32,
-    y: u32,
-    s: u32,
+    plan: &SplatPlan,
+    (x, y, s): (u32, u32, u32),
 ) -> SampleReplay {
     let mut sampler = P::for_sample(&SampleKey {
         seed: settings.seed,
@@ -274,6 +304,8 @@ fn pixel_sample<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
         dir,
         hit: None,
         emitted: Vec3::ZERO,
+        splatted: Vec3::ZERO,
+        splatted_fixed: [0; 3],
         direct: DirectEstimate::default(),
         albedo: Vec3::ZERO,
         normal: Vec3::ZERO,
@@ -286,7 +318,11 @@ fn pixel_sample<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
     };
     out.hit = Some(hit);
     if let Some(l) = hit.light {
-        out.emitted = lights[l as usize].le(hit.p, hit.ng, -dir);
+        let light = &lights[l as usize];
+        let le = light.le(hit.p, hit.ng, -dir);
+        if le != Vec3::ZERO {
+            out.emitted = le * plan.camera_weight(light, camera, settings.height, dir, hit.p);
+        }
     }
     let material = scene.surface(&hit);
     let sc = ShadingContext::new(&hit, -dir, material.bsdf, material.ns);
@@ -308,13 +344,39 @@ pub fn replay_sample<S: DirectScene, E: DirectEstimator>(
     sample: u32,
 ) -> SampleReplay {
     match settings.sampler {
-        SamplerKind::Independent => pixel_sample::<IndependentSampler, _, _>(
-            scene, camera, estimator, settings, x, y, sample,
+        SamplerKind::Independent => replay_with::<IndependentSampler, _, _>(
+            scene,
+            camera,
+            estimator,
+            settings,
+            (x, y, sample),
         ),
         SamplerKind::Sobol => {
-            pixel_sample::<SobolSampler, _, _>(scene, camera, estimator, settings, x, y, sample)
+            replay_with::<SobolSampler, _, _>(scene, camera, estimator, settings, (x, y, sample))
         }
     }
+}
+
+/// [`replay_sample`] with the sampler type given statically: the pixel sample and the splats of
+/// its sample index that land in its pixel.
+fn replay_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
+    scene: &S,
+    camera: &PinholeCamera,
+    estimator: &E,
+    settings: &RenderSettings,
+    (x, y, s): (u32, u32, u32),
+) -> SampleReplay {
+    let plan = SplatPlan::new(scene.lights(), settings);
+    let mut r = pixel_sample::<P, _, _>(scene, camera, estimator, settings, &plan, (x, y, s));
+    let pixel = y * settings.width.max(1) + x;
+    for k in 0..plan.count() {
+        if let Some((p, v)) = plan.splat::<P, _>(scene, camera, settings, s, k) {
+            if p == pixel {
+                r.add_splat(v);
+            }
+        }
+    }
+    r
 }
 
 /// Renders `scene` through `camera` with `estimator`. The image is a pure function of the
@@ -354,13 +416,18 @@ pub fn render_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
     cancel: Option<&AtomicBool>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Film {
+    let plan = SplatPlan::new(scene.lights(), settings);
     render_tiles(
         settings,
         cancel,
         progress,
         |settings, _: &mut (), x, y, s| {
-            pixel_sample::<P, _, _>(scene, camera, estimator, settings, x, y, s).film_sample()
+            pixel_sample::<P, _, _>(scene, camera, estimator, settings, &plan, (x, y, s))
+                .film_sample()
         },
+        (plan.count(), |settings: &RenderSettings, s, k| {
+            plan.splat::<P, _>(scene, camera, settings, s, k)
+        }),
     )
 }
 
@@ -368,14 +435,20 @@ pub fn render_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
 /// pixel's samples taken in increasing order (so per-pixel `state`, kept across passes, sees
 /// them in the same order whatever the pass size or thread count), the time limit and
 /// cancellation checked between passes. `sample(settings, state, x, y, s)` computes sample `s`
-/// of pixel (x, y).
+/// of pixel (x, y). `splats = (K, splat)`: after each pass, `splat(settings, s, k)` for every
+/// sample index s of the pass and k < K gives the emitter splats, each added to the pixel it
+/// names (row-major) in fixed point, so their order does not matter.
 fn render_tiles<T: Default + Clone + Send>(
     settings: &RenderSettings,
     cancel: Option<&AtomicBool>,
     progress: &(dyn Fn(Progress) + Sync),
     sample: impl Fn(&RenderSettings, &mut T, u32, u32, u32) -> FilmSample + Sync,
+    splats: (
+        u32,
+        impl Fn(&RenderSettings, u32, u32) -> Option<(u32, Vec3)> + Sync,
+    ),
 ) -> Film {
-    render_tiles_then(settings, cancel, progress, sample, |_| {})
+    render_tiles_then(settings, cancel, progress, sample, splats, |_| {})
 }
 
 /// [`render_tiles`], then `finish` with every tile (its film and its pixels' states) once the
@@ -385,6 +458,10 @@ fn render_tiles_then<T: Default + Clone + Send>(
     cancel: Option<&AtomicBool>,
     progress: &(dyn Fn(Progress) + Sync),
     sample: impl Fn(&RenderSettings, &mut T, u32, u32, u32) -> FilmSample + Sync,
+    (splat_count, splat): (
+        u32,
+        impl Fn(&RenderSettings, u32, u32) -> Option<(u32, Vec3)> + Sync,
+    ),
     finish: impl FnOnce(&mut [Tile<T>]),
 ) -> Film {
     let start = Instant::now();
@@ -439,6 +516,20 @@ fn render_tiles_then<T: Default + Clone + Send>(
                 elapsed: start.elapsed(),
             });
         });
+        if splat_count > 0 {
+            let k = splat_count as u64;
+            let splats: Vec<(u32, Vec3)> = (0..(s1 - next) as u64 * k)
+                .into_par_iter()
+                .filter_map(|i| splat(&settings, next + (i / k) as u32, (i % k) as u32))
+                .collect();
+            let tiles_x = w.div_ceil(TILE);
+            for (pixel, v) in splats {
+                let (x, y) = (pixel % w, pixel / w);
+                let tile = &mut tiles[((y / TILE) * tiles_x + x / TILE) as usize];
+                let index = ((y - tile.y0) * tile.w + x - tile.x0) as usize;
+                tile.film.add_splat(index, v);
+            }
+        }
         next = s1;
         let out_of_time = settings.time_limit.is_some_and(|t| start.elapsed() >= t);
         let cancelled = cancel.is_some_and(|c| c.load(Ordering::Relaxed));
@@ -612,9 +703,15 @@ pub fn replay_strategy<S: DirectScene>(
         let first = range.start;
         let groups = estimator.weight.light_groups;
         let mut folds = vec![MisMoments::default(); OPTIMAL_FOLDS as usize];
+        let plan = SplatPlan::new(scene.lights(), &settings);
         for s in range {
             let r = pixel_sample::<IndependentSampler, _, _>(
-                scene, camera, &estimator, &settings, x, y, s,
+                scene,
+                camera,
+                &estimator,
+                &settings,
+                &plan,
+                (x, y, s),
             );
             add_replay_moments(&mut folds[((s - first) % OPTIMAL_FOLDS) as usize], &r);
         }
@@ -624,8 +721,12 @@ pub fn replay_strategy<S: DirectScene>(
             weight,
             ..estimator
         };
-        return pixel_sample::<IndependentSampler, _, _>(
-            scene, camera, &e, &settings, x, y, sample,
+        return replay_with::<IndependentSampler, _, _>(
+            scene,
+            camera,
+            &e,
+            &settings,
+            (x, y, sample),
         );
     }
     struct Replay<'a, S> {
@@ -726,6 +827,10 @@ pub fn render_optimal<S: DirectScene>(
         weight: OptimalWeight::with_light_groups(groups),
         ..*estimator
     };
+    let plan = SplatPlan::new(scene.lights(), &settings);
+    let splats = (plan.count(), |settings: &RenderSettings, s, k| {
+        plan.splat::<IndependentSampler, _>(scene, camera, settings, s, k)
+    });
     if let Some(map) = alpha {
         return render_tiles(
             &settings,
@@ -738,9 +843,17 @@ pub fn render_optimal<S: DirectScene>(
                     .copied()
                     .unwrap_or(zero.weight);
                 let e = DirectLighting { weight, ..zero };
-                pixel_sample::<IndependentSampler, _, _>(scene, camera, &e, settings, x, y, s)
-                    .film_sample()
+                pixel_sample::<IndependentSampler, _, _>(
+                    scene,
+                    camera,
+                    &e,
+                    settings,
+                    &plan,
+                    (x, y, s),
+                )
+                .film_sample()
             },
+            splats,
         );
     }
     let first = settings.part.samples(settings.spp).start;
@@ -750,14 +863,21 @@ pub fn render_optimal<S: DirectScene>(
         cancel,
         progress,
         |settings, pixel: &mut Vec<MisMoments>, x, y, s| {
-            let r =
-                pixel_sample::<IndependentSampler, _, _>(scene, camera, &zero, settings, x, y, s);
+            let r = pixel_sample::<IndependentSampler, _, _>(
+                scene,
+                camera,
+                &zero,
+                settings,
+                &plan,
+                (x, y, s),
+            );
             if r.hit.is_some() {
                 pixel.resize(folds, MisMoments::default());
                 add_replay_moments(&mut pixel[((s - first) % OPTIMAL_FOLDS) as usize], &r);
             }
             r.film_sample()
         },
+        splats,
         |tiles| {
             tiles.par_iter_mut().for_each(|t| {
                 for (index, pixel) in t.state.iter().enumerate() {
@@ -802,8 +922,14 @@ pub fn estimate_alpha<S: DirectScene>(
             let (x, y) = (k % w, k / w);
             let mut m = MisMoments::default();
             for s in 0..settings.spp {
+                // Moments of the direct lighting only: the emission seen directly adds none.
                 let r = pixel_sample::<IndependentSampler, _, _>(
-                    scene, camera, &base, &settings, x, y, s,
+                    scene,
+                    camera,
+                    &base,
+                    &settings,
+                    &SplatPlan::OFF,
+                    (x, y, s),
                 );
                 add_replay_moments(&mut m, &r);
             }

@@ -620,7 +620,7 @@ fn cross_fitted_optimal_renders_do_not_depend_on_pass_size_or_threads() {
     let replayed: Vec3 = (0..base.spp)
         .map(|s| {
             let r = veach_integrator::replay_strategy(&scene, &cam, strategy, &base, (7, 9, s));
-            r.emitted + r.direct.radiance
+            r.emitted + r.direct.radiance + r.splatted
         })
         .sum();
     let rendered = a.pixel(7, 9).mean * base.spp as f32;

@@ -275,7 +275,7 @@ fn replaying_a_sample_reproduces_the_render_bitwise() {
     let film = render_strategy(&s, &camera(), strategy, &settings, None, &|_| {});
     for (x, y) in [(0, 0), (5, 7), (W - 1, H - 1), (12, 8)] {
         let r = replay_strategy(&s, &camera(), strategy, &settings, (x, y, 0));
-        let value = r.emitted + r.direct.radiance;
+        let value = r.film_value();
         assert_eq!(
             value.to_array().map(f32::to_bits),
             film.pixel(x, y).mean.to_array().map(f32::to_bits)
