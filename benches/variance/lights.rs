@@ -296,7 +296,9 @@ fn image(size: (u32, u32), film: &Film) -> RgbImage {
 /// The reference of `row` at `seed` (balance 1 + 1, BVH, Sobol), cached.
 fn reference(cache: &Cache, key: Fnv, scene: &Loaded, row: &Row, seed: u64) -> Result<RgbImage> {
     let hash = key
-        .bytes(b"veach lights-axis reference v1")
+        // v3: rendered with emitter splats (16 per emitter in view), whose emitter pixels
+        // converge far faster than v1's (camera rays only).
+        .bytes(b"veach lights-axis reference v3")
         .bytes(&row.size.0.to_le_bytes())
         .bytes(&row.size.1.to_le_bytes())
         .bytes(&row.ref_spp.to_le_bytes())

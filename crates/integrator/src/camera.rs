@@ -62,17 +62,25 @@ impl PinholeCamera {
     /// the image plane, or outside the `width` × `height` image (x ∉ [0, W) or y ∉ [0, H)).
     #[inline]
     pub fn raster(&self, dir: Vec3, width: u32, height: u32) -> Option<Vec2> {
-        let cos = dir.dot(self.forward);
-        if !(cos > 0.0) {
+        let r = self.project(dir, width, height)?;
+        let inside = r.x >= 0.0 && r.x < width as f32 && r.y >= 0.0 && r.y < height as f32;
+        inside.then_some(r)
+    }
+
+    /// The raster position of the direction `d` (any length), inside the image or not; `None`
+    /// if it points at or behind the image plane.
+    #[inline]
+    pub fn project(&self, d: Vec3, width: u32, height: u32) -> Option<Vec2> {
+        let z = d.dot(self.forward);
+        if !(z > 0.0) {
             return None;
         }
         let aspect = width as f32 / height as f32;
-        let sx = dir.dot(self.right) / cos;
-        let sy = dir.dot(self.up) / cos;
-        let x = (sx / (self.tan_half_yfov * aspect) + 1.0) * 0.5 * width as f32;
-        let y = (1.0 - sy / self.tan_half_yfov) * 0.5 * height as f32;
-        let inside = x >= 0.0 && x < width as f32 && y >= 0.0 && y < height as f32;
-        inside.then_some(Vec2::new(x, y))
+        let (sx, sy) = (d.dot(self.right) / z, d.dot(self.up) / z);
+        Some(Vec2::new(
+            (sx / (self.tan_half_yfov * aspect) + 1.0) * 0.5 * width as f32,
+            (1.0 - sy / self.tan_half_yfov) * 0.5 * height as f32,
+        ))
     }
 
     /// The solid angle per unit raster area (one pixel has area 1) at the direction `dir`

@@ -32,9 +32,10 @@ pub enum Layer {
     LightUnweighted,
     /// The BSDF technique's unweighted estimate f/p_B.
     BsdfUnweighted,
-    /// The emitted radiance seen directly by the camera ray (an emitter, or the environment on
-    /// a miss). For the direct integrator, `light + bsdf + emission = image` (up to the `f32`
-    /// rounding of each sample's sum).
+    /// The emitted radiance seen directly: the camera ray's (an emitter, MIS-weighted against
+    /// the emitter splats, or the environment on a miss) plus the splats that land in the pixel
+    /// ([`crate::splat`]). For the direct integrator, `light + bsdf + emission = image` (up to
+    /// the `f32` rounding of each sample's sum).
     Emission,
     /// The BSDF's albedo estimate at the camera ray's first hit (`Bsdf::albedo_hint`; 0 on a
     /// miss): a denoiser's albedo feature.
@@ -427,28 +428,6 @@ impl Film {
         if self.layers.techniques {
             add3(&mut sums[3..6], weighted[0]);
             add3(&mut sums[6..9], weighted[1]);
-        }
-    }
-
-    /// Whether [`Film::add_splat`] adds `v` (finite and within the fixed-point range).
-    #[inline]
-    pub(crate) fn splat_in_range(v: Vec3) -> bool {
-        in_range(v)
-    }
-
-    /// Adds an emitter splat ([`crate::splat`]) to the pixel's image sum and, when accumulated,
-    /// its [`Layer::Emission`] sum, without counting a sample: a splat belongs to the sample
-    /// index it was drawn for, whose pixel samples are counted. The variance layer is not
-    /// changed. A value beyond the fixed-point range is not added.
-    pub(crate) fn add_splat(&mut self, index: usize, v: Vec3) {
-        if !in_range(v) {
-            return;
-        }
-        let emission = self.layers.slot(Layer::Emission);
-        let sums = &mut self.sums[index * self.stride..(index + 1) * self.stride];
-        add3(&mut sums[0..3], v);
-        if let Some(k) = emission {
-            add3(&mut sums[3 * k..3 * k + 3], v);
         }
     }
 

@@ -2,7 +2,7 @@
 
 use crate::camera::PinholeCamera;
 use crate::estimator::{DirectEstimate, DirectLighting, OneSampleMis};
-use crate::film::{Film, FilmLayers, FilmSample, fixed};
+use crate::film::{Film, FilmLayers, FilmSample};
 use crate::optimal::{LIGHT_GROUPS, MisMoments, OptimalWeight, solve_alpha};
 use crate::path::{PathTracer, RussianRoulette};
 use crate::scene::{DirectScene, SurfaceHit};
@@ -223,12 +223,10 @@ pub struct SampleReplay {
     /// Le seen along the camera ray (an emitter, or the environment on a miss), times the
     /// camera ray's MIS weight against the emitter splats ([`crate::splat`]).
     pub emitted: Vec3,
-    /// What the emitter splats of this sample index add to this pixel (their sum; zero
-    /// without splats). Filled in by [`replay_sample`] and [`replay_strategy`].
+    /// What the emitter splats of this sample index add to this pixel: their sum, in the
+    /// order of their draws (zero without splats). Filled in by [`replay_sample`] and
+    /// [`replay_strategy`]; the film adds it to the sample's emission.
     pub splatted: Vec3,
-    /// `splatted` as the film's fixed-point sum (exact, so that [`SampleReplay::film_value`]
-    /// is bitwise the film's).
-    splatted_fixed: [i128; 3],
     /// The direct-lighting estimate at the hit (zero on a miss).
     pub direct: DirectEstimate,
     /// The BSDF's albedo estimate at the hit (`Bsdf::albedo_hint`; zero on a miss).
@@ -238,30 +236,18 @@ pub struct SampleReplay {
 }
 
 impl SampleReplay {
-    /// The pixel's value in a film of this one sample index: `emitted + direct + splatted`,
-    /// summed in the film's fixed point exactly as [`render`] sums it.
+    /// The sample's value as the film accumulates it: `(emitted + splatted) + direct`.
+    #[inline]
     pub fn film_value(&self) -> Vec3 {
-        let v = self.emitted + self.direct.radiance;
-        let f = [v.x, v.y, v.z].map(fixed::to_fixed);
-        let c = |i: usize| fixed::fixed_mean(f[i] + self.splatted_fixed[i], 1);
-        Vec3::new(c(0), c(1), c(2))
-    }
-
-    /// Adds splat `v` (one of this sample index's that lands in this pixel).
-    fn add_splat(&mut self, v: Vec3) {
-        if Film::splat_in_range(v) {
-            self.splatted += v;
-            for (sum, c) in self.splatted_fixed.iter_mut().zip(v.to_array()) {
-                *sum += fixed::to_fixed(c);
-            }
-        }
+        let f = self.film_sample();
+        f.emission + f.direct
     }
 
     /// What the film accumulates of this sample.
     #[inline]
     pub fn film_sample(&self) -> FilmSample {
         FilmSample {
-            emission: self.emitted,
+            emission: self.emitted + self.splatted,
             direct: self.direct.radiance,
             weighted: [self.direct.weighted.light, self.direct.weighted.bsdf],
             unweighted: [self.direct.unweighted.light, self.direct.unweighted.bsdf],
@@ -305,7 +291,6 @@ fn pixel_sample<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
         hit: None,
         emitted: Vec3::ZERO,
         splatted: Vec3::ZERO,
-        splatted_fixed: [0; 3],
         direct: DirectEstimate::default(),
         albedo: Vec3::ZERO,
         normal: Vec3::ZERO,
@@ -321,7 +306,7 @@ fn pixel_sample<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
         let light = &lights[l as usize];
         let le = light.le(hit.p, hit.ng, -dir);
         if le != Vec3::ZERO {
-            out.emitted = le * plan.camera_weight(light, camera, settings.height, dir, hit.p);
+            out.emitted = le * plan.camera_weight(l, light, camera, settings.height, dir, hit.p);
         }
     }
     let material = scene.surface(&hit);
@@ -366,13 +351,13 @@ fn replay_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
     settings: &RenderSettings,
     (x, y, s): (u32, u32, u32),
 ) -> SampleReplay {
-    let plan = SplatPlan::new(scene.lights(), settings);
+    let plan = SplatPlan::new(scene.lights(), camera, settings);
     let mut r = pixel_sample::<P, _, _>(scene, camera, estimator, settings, &plan, (x, y, s));
     let pixel = y * settings.width.max(1) + x;
     for k in 0..plan.count() {
         if let Some((p, v)) = plan.splat::<P, _>(scene, camera, settings, s, k) {
             if p == pixel {
-                r.add_splat(v);
+                r.splatted += v;
             }
         }
     }
@@ -416,7 +401,7 @@ pub fn render_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
     cancel: Option<&AtomicBool>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Film {
-    let plan = SplatPlan::new(scene.lights(), settings);
+    let plan = SplatPlan::new(scene.lights(), camera, settings);
     render_tiles(
         settings,
         cancel,
@@ -435,9 +420,11 @@ pub fn render_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
 /// pixel's samples taken in increasing order (so per-pixel `state`, kept across passes, sees
 /// them in the same order whatever the pass size or thread count), the time limit and
 /// cancellation checked between passes. `sample(settings, state, x, y, s)` computes sample `s`
-/// of pixel (x, y). `splats = (K, splat)`: after each pass, `splat(settings, s, k)` for every
-/// sample index s of the pass and k < K gives the emitter splats, each added to the pixel it
-/// names (row-major) in fixed point, so their order does not matter.
+/// of pixel (x, y). `splats = (K, splat)`: before each pass, `splat(settings, s, k)` for every
+/// sample index s of the pass and k < K gives the emitter splats, each naming the pixel it lands
+/// in (row-major); the splats of index s that land in a pixel are summed in the order of k and
+/// added to the emission of the pixel's sample s, so that the film's variance is that of the
+/// whole estimate of a sample index (camera ray and splats).
 fn render_tiles<T: Default + Clone + Send>(
     settings: &RenderSettings,
     cancel: Option<&AtomicBool>,
@@ -490,46 +477,66 @@ fn render_tiles_then<T: Default + Clone + Send>(
     let done = AtomicU64::new(0);
     let pass = settings.pass_spp.max(1);
     let mut next = range.start;
+    let tiles_x = w.div_ceil(TILE);
     while next < range.end {
         let s1 = next.saturating_add(pass).min(range.end);
-        tiles.par_iter_mut().for_each(|tile| {
-            for j in 0..tile.h {
-                for i in 0..tile.w {
-                    let index = (j * tile.w + i) as usize;
-                    for s in next..s1 {
-                        let r = sample(
-                            &settings,
-                            &mut tile.state[index],
-                            tile.x0 + i,
-                            tile.y0 + j,
-                            s,
-                        );
-                        tile.film.accumulate(index, &r);
-                    }
-                }
-            }
-            let n = (s1 - next) as u64 * (tile.w * tile.h) as u64;
-            let samples_done = done.fetch_add(n, Ordering::Relaxed) + n;
-            progress(Progress {
-                samples_done,
-                samples_total: total,
-                elapsed: start.elapsed(),
-            });
-        });
+        // Per tile, the pass's splats as (pixel in the tile, sample index, value), sorted by
+        // pixel then sample index, each (pixel, index)'s splats in the order of their draws.
+        let mut pending: Vec<Vec<(u32, u32, Vec3)>> = vec![Vec::new(); tiles.len()];
         if splat_count > 0 {
             let k = splat_count as u64;
-            let splats: Vec<(u32, Vec3)> = (0..(s1 - next) as u64 * k)
+            let splats: Vec<(u32, u32, Vec3)> = (0..(s1 - next) as u64 * k)
                 .into_par_iter()
-                .filter_map(|i| splat(&settings, next + (i / k) as u32, (i % k) as u32))
+                .filter_map(|i| {
+                    let s = next + (i / k) as u32;
+                    splat(&settings, s, (i % k) as u32).map(|(pixel, v)| (pixel, s, v))
+                })
                 .collect();
-            let tiles_x = w.div_ceil(TILE);
-            for (pixel, v) in splats {
+            for (pixel, s, v) in splats {
                 let (x, y) = (pixel % w, pixel / w);
-                let tile = &mut tiles[((y / TILE) * tiles_x + x / TILE) as usize];
-                let index = ((y - tile.y0) * tile.w + x - tile.x0) as usize;
-                tile.film.add_splat(index, v);
+                let t = ((y / TILE) * tiles_x + x / TILE) as usize;
+                let tile = &tiles[t];
+                pending[t].push(((y - tile.y0) * tile.w + x - tile.x0, s, v));
             }
+            pending
+                .par_iter_mut()
+                .for_each(|p| p.sort_by_key(|&(index, s, _)| (index, s)));
         }
+        tiles
+            .par_iter_mut()
+            .zip(&pending)
+            .for_each(|(tile, splats)| {
+                let mut splats = splats.iter().peekable();
+                for j in 0..tile.h {
+                    for i in 0..tile.w {
+                        let index = j * tile.w + i;
+                        for s in next..s1 {
+                            let mut r = sample(
+                                &settings,
+                                &mut tile.state[index as usize],
+                                tile.x0 + i,
+                                tile.y0 + j,
+                                s,
+                            );
+                            let mut splatted = Vec3::ZERO;
+                            while let Some((_, _, v)) =
+                                splats.next_if(|&&(p, t, _)| (p, t) == (index, s))
+                            {
+                                splatted += *v;
+                            }
+                            r.emission += splatted;
+                            tile.film.accumulate(index as usize, &r);
+                        }
+                    }
+                }
+                let n = (s1 - next) as u64 * (tile.w * tile.h) as u64;
+                let samples_done = done.fetch_add(n, Ordering::Relaxed) + n;
+                progress(Progress {
+                    samples_done,
+                    samples_total: total,
+                    elapsed: start.elapsed(),
+                });
+            });
         next = s1;
         let out_of_time = settings.time_limit.is_some_and(|t| start.elapsed() >= t);
         let cancelled = cancel.is_some_and(|c| c.load(Ordering::Relaxed));
@@ -703,7 +710,7 @@ pub fn replay_strategy<S: DirectScene>(
         let first = range.start;
         let groups = estimator.weight.light_groups;
         let mut folds = vec![MisMoments::default(); OPTIMAL_FOLDS as usize];
-        let plan = SplatPlan::new(scene.lights(), &settings);
+        let plan = SplatPlan::new(scene.lights(), camera, &settings);
         for s in range {
             let r = pixel_sample::<IndependentSampler, _, _>(
                 scene,
@@ -827,7 +834,7 @@ pub fn render_optimal<S: DirectScene>(
         weight: OptimalWeight::with_light_groups(groups),
         ..*estimator
     };
-    let plan = SplatPlan::new(scene.lights(), &settings);
+    let plan = SplatPlan::new(scene.lights(), camera, &settings);
     let splats = (plan.count(), |settings: &RenderSettings, s, k| {
         plan.splat::<IndependentSampler, _>(scene, camera, settings, s, k)
     });

@@ -250,23 +250,28 @@ fn splats_land_in_the_pixels_the_lamp_covers() {
         light_samples: 1,
         bsdf_samples: 1,
     };
-    let per_pixel = |splats: EmitterSplats, spp: u32, seeds: u64| -> Vec<(f64, f64)> {
-        let films: Vec<Vec<f64>> = (0..seeds)
+    // Per pixel: the mean over seeds, its standard error from their spread, and the mean of
+    // the films' own variance of the mean.
+    let per_pixel = |splats: EmitterSplats, spp: u32, seeds: u64| -> Vec<(f64, f64, f64)> {
+        let films: Vec<Vec<(f64, f64)>> = (0..seeds)
             .map(|seed| {
                 let s = settings(7 + seed, spp, SamplerKind::Independent, splats);
-                render(&scene, &cam, &estimator, &s, None, &|_| {})
-                    .mean()
-                    .iter()
-                    .map(|&c| lum(c))
+                let film = render(&scene, &cam, &estimator, &s, None, &|_| {});
+                (0..W * H)
+                    .map(|i| {
+                        let p = film.pixel(i % W, i / W);
+                        (lum(p.mean), lum(p.variance_of_mean()))
+                    })
                     .collect()
             })
             .collect();
         let n = seeds as f64;
         (0..(W * H) as usize)
             .map(|i| {
-                let m = films.iter().map(|f| f[i]).sum::<f64>() / n;
-                let v = films.iter().map(|f| (f[i] - m).powi(2)).sum::<f64>() / (n - 1.0);
-                (m, (v / n).sqrt())
+                let m = films.iter().map(|f| f[i].0).sum::<f64>() / n;
+                let v = films.iter().map(|f| (f[i].0 - m).powi(2)).sum::<f64>() / (n - 1.0);
+                let film_v = films.iter().map(|f| f[i].1).sum::<f64>() / n;
+                (m, (v / n).sqrt(), film_v)
             })
             .collect()
     };
@@ -274,17 +279,16 @@ fn splats_land_in_the_pixels_the_lamp_covers() {
     let off = per_pixel(EmitterSplats::Off, 64, 32);
     let mut lit = 0;
     for i in 0..(W * H) as usize {
-        let ((ma, sa), (mo, so)) = (auto[i], off[i]);
+        let ((ma, sa, _), (mo, so, _)) = (auto[i], off[i]);
+        let (x, y) = (i as u32 % W, i as u32 / W);
         let z = z_two_sided(ma - mo, (sa * sa + so * so).sqrt(), 1e-9);
         assert!(
             z < Z_FAIL,
-            "pixel ({}, {}): splats {ma:.4} ± {sa:.4}, camera rays {mo:.4} ± {so:.4}",
-            i as u32 % W,
-            i as u32 / W
+            "pixel ({x}, {y}): splats {ma:.4} ± {sa:.4}, camera rays {mo:.4} ± {so:.4}"
         );
         lit += (mo > 0.0) as u32;
-        if !(19..=20).contains(&(i as u32 % W)) || !(10..=11).contains(&(i as u32 / W)) {
-            assert_eq!(ma, 0.0, "pixel {i} is away from the lamp");
+        if !(19..=20).contains(&x) || !(10..=11).contains(&y) {
+            assert_eq!(ma, 0.0, "pixel ({x}, {y}) is away from the lamp");
         }
     }
     assert_eq!(lit, 4, "the lamp straddles four pixels");
@@ -314,5 +318,48 @@ fn replay_includes_the_splats_of_its_sample_index() {
             splatted += (r.splatted != Vec3::ZERO) as u32;
         }
     }
-    assert_eq!(splatted, 1, "one splat per sample index for one emitter");
+    assert!(
+        (1..=4).contains(&splatted),
+        "{splatted} pixels got splats of a lamp a third of a pixel wide"
+    );
+}
+
+/// The film's variance layer holds the splats too: a sample index's splats are part of each
+/// pixel's sample, so the film's variance of the mean matches the spread over seeds in the
+/// pixels around a lamp smaller than a pixel (256 seeds: the spread of this skewed estimate is
+/// known to about ±20 %).
+#[test]
+fn the_variance_layer_includes_the_splats() {
+    let cam = camera();
+    let dir = cam.direction(20.0, 11.0, W, H);
+    let mut scene = TestScene::new(vec![]);
+    scene.add_sphere_light(dir * 10.0, 0.1, Vec3::splat(LE));
+    let scene = scene.finish();
+    let estimator = DirectLighting {
+        weight: veach_integrator::Balance,
+        light_samples: 1,
+        bsdf_samples: 1,
+    };
+    let pixels = [(19, 10), (20, 10), (19, 11), (20, 11)];
+    let seeds = 256u64;
+    let (mut m, mut m2, mut film_var) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+    for seed in 0..seeds {
+        let s = settings(7 + seed, 4, SamplerKind::Independent, EmitterSplats::Auto);
+        let film = render(&scene, &cam, &estimator, &s, None, &|_| {});
+        for (j, &(x, y)) in pixels.iter().enumerate() {
+            let p = film.pixel(x, y);
+            m[j] += lum(p.mean);
+            m2[j] += lum(p.mean).powi(2);
+            film_var[j] += lum(p.variance_of_mean());
+        }
+    }
+    let n = seeds as f64;
+    for (j, &(x, y)) in pixels.iter().enumerate() {
+        let spread = (m2[j] - m[j] * m[j] / n) / (n - 1.0);
+        let film = film_var[j] / n;
+        assert!(
+            spread > 0.0 && (0.65..1.55).contains(&(film / spread)),
+            "pixel ({x}, {y}): film variance of the mean {film:.3e}, over seeds {spread:.3e}"
+        );
+    }
 }
