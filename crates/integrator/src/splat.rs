@@ -9,7 +9,7 @@
 //!
 //! * **camera rays.** A pixel sample's ray is uniform over the pixel, density 1 per unit raster
 //!   area, and the point y it finds on an emitter carries `Le(y)`.
-//! * **splats.** Per sample index, [`SplatPlan`] draws K points on the emitters that a camera
+//! * **splats.** Per sample index, the renderer draws K points on the emitters that a camera
 //!   ray can hit (triangles and spheres), each with the light's own technique as seen from the
 //!   camera's origin ([`Light::sample_li`], density `p_ω` over solid angle at the camera). The
 //!   K draws are shared equally, c = K/n each in expectation (stratified), among the n emitters
