@@ -210,10 +210,10 @@ struct RenderArgs {
     /// (proportional to power, the default before bvh) or uniform.
     #[arg(long, default_value_t = LightSelection::default())]
     light_sampler: LightSelection,
-    /// Emitters seen directly: "auto" connects one point per emitter (at most one per 16
-    /// pixels) to the camera per sample and combines it with the camera rays by MIS, so that
-    /// lamps smaller than a pixel converge; "off" leaves them to the camera rays; or a number
-    /// of points per sample.
+    /// Emitters seen directly: "auto" connects 16 points per emitter in view (at most one per
+    /// 4 pixels of the image) to the camera per sample and combines them with the camera rays
+    /// by MIS, so that lamps smaller than a pixel converge; "off" leaves them to the camera
+    /// rays; or a number of points per sample, shared among the emitters in view.
     #[arg(long, default_value = "auto", value_parser = parse_emitter_splats)]
     emitter_splats: EmitterSplats,
     /// No progress bar.
@@ -641,7 +641,7 @@ fn render(args: RenderArgs) -> Result<()> {
             r.direct.weighted.bsdf,
             r.direct.unweighted.bsdf
         );
-        let total = r.emitted + r.direct.radiance + r.splatted;
+        let total = r.film_value();
         say!(
             "sample value: {total}{}",
             if total.is_finite() {

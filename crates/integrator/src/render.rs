@@ -328,31 +328,29 @@ pub fn replay_sample<S: DirectScene, E: DirectEstimator>(
     y: u32,
     sample: u32,
 ) -> SampleReplay {
+    let plan = SplatPlan::new(scene.lights(), camera, settings);
+    let at = (x, y, sample);
     match settings.sampler {
-        SamplerKind::Independent => replay_with::<IndependentSampler, _, _>(
-            scene,
-            camera,
-            estimator,
-            settings,
-            (x, y, sample),
-        ),
+        SamplerKind::Independent => {
+            replay_with::<IndependentSampler, _, _>(scene, camera, estimator, settings, &plan, at)
+        }
         SamplerKind::Sobol => {
-            replay_with::<SobolSampler, _, _>(scene, camera, estimator, settings, (x, y, sample))
+            replay_with::<SobolSampler, _, _>(scene, camera, estimator, settings, &plan, at)
         }
     }
 }
 
 /// [`replay_sample`] with the sampler type given statically: the pixel sample and the splats of
-/// its sample index that land in its pixel.
+/// `plan` for its sample index that land in its pixel.
 fn replay_with<P: PixelSampler, S: DirectScene, E: DirectEstimator>(
     scene: &S,
     camera: &PinholeCamera,
     estimator: &E,
     settings: &RenderSettings,
+    plan: &SplatPlan,
     (x, y, s): (u32, u32, u32),
 ) -> SampleReplay {
-    let plan = SplatPlan::new(scene.lights(), camera, settings);
-    let mut r = pixel_sample::<P, _, _>(scene, camera, estimator, settings, &plan, (x, y, s));
+    let mut r = pixel_sample::<P, _, _>(scene, camera, estimator, settings, plan, (x, y, s));
     let pixel = y * settings.width.max(1) + x;
     for k in 0..plan.count() {
         if let Some((p, v)) = plan.splat::<P, _>(scene, camera, settings, s, k) {
@@ -478,12 +476,13 @@ fn render_tiles_then<T: Default + Clone + Send>(
     let pass = settings.pass_spp.max(1);
     let mut next = range.start;
     let tiles_x = w.div_ceil(TILE);
+    // Per tile, the pass's splats as (pixel in the tile, sample index, value), sorted by pixel
+    // then sample index, each (pixel, index)'s splats in the order of their draws.
+    let mut pending: Vec<Vec<(u32, u32, Vec3)>> = vec![Vec::new(); tiles.len()];
     while next < range.end {
         let s1 = next.saturating_add(pass).min(range.end);
-        // Per tile, the pass's splats as (pixel in the tile, sample index, value), sorted by
-        // pixel then sample index, each (pixel, index)'s splats in the order of their draws.
-        let mut pending: Vec<Vec<(u32, u32, Vec3)>> = vec![Vec::new(); tiles.len()];
         if splat_count > 0 {
+            pending.iter_mut().for_each(Vec::clear);
             let k = splat_count as u64;
             let splats: Vec<(u32, u32, Vec3)> = (0..(s1 - next) as u64 * k)
                 .into_par_iter()
@@ -733,6 +732,7 @@ pub fn replay_strategy<S: DirectScene>(
             camera,
             &e,
             &settings,
+            &plan,
             (x, y, sample),
         );
     }

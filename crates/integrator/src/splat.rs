@@ -78,9 +78,10 @@ pub const AUTO_PIXELS_PER_SPLAT: u32 = 4;
 pub(crate) struct SplatPlan {
     /// Indices into the scene's lights of the emitters in view, which get the draws.
     lights: Vec<u32>,
-    /// Per light of the scene: c, the draws it gets per sample index in expectation (0 for
-    /// lights without draws).
-    expected: Vec<f32>,
+    /// Per light of the scene: whether it is among `lights`.
+    in_view: Vec<bool>,
+    /// c = K / n, the draws each emitter in view gets per sample index in expectation.
+    expected: f32,
     /// K, the draws per sample index (0: no splats).
     count: u32,
 }
@@ -89,7 +90,8 @@ impl SplatPlan {
     /// No splats: camera rays keep all of the emission they see.
     pub(crate) const OFF: SplatPlan = SplatPlan {
         lights: Vec::new(),
-        expected: Vec::new(),
+        in_view: Vec::new(),
+        expected: 0.0,
         count: 0,
     };
 
@@ -121,13 +123,14 @@ impl SplatPlan {
         if count == 0 {
             return SplatPlan::OFF;
         }
-        let mut expected = vec![0.0f32; lights.len()];
+        let mut in_view = vec![false; lights.len()];
         for &i in &chosen {
-            expected[i as usize] = (count as f64 / n as f64) as f32;
+            in_view[i as usize] = true;
         }
         SplatPlan {
             lights: chosen,
-            expected,
+            in_view,
+            expected: (count as f64 / n as f64) as f32,
             count,
         }
     }
@@ -151,10 +154,10 @@ impl SplatPlan {
         dir: Vec3,
         p: Vec3,
     ) -> f32 {
-        let c = self.expected.get(index as usize).copied().unwrap_or(0.0);
-        if c == 0.0 {
+        if !self.in_view.get(index as usize).copied().unwrap_or(false) {
             return 1.0;
         }
+        let c = self.expected;
         let pdf = light
             .pdf_li(&ShadingPoint::at(camera.origin()), dir, p)
             .value();
@@ -205,7 +208,7 @@ impl SplatPlan {
             return None;
         }
         let raster = camera.raster(ls.wi, w, h)?;
-        let q = self.expected[index as usize] * pdf * camera.solid_angle_per_raster_area(ls.wi, h);
+        let q = self.expected * pdf * camera.solid_angle_per_raster_area(ls.wi, h);
         if !(q > 0.0 && q.is_finite() && ls.distance.is_finite()) {
             return None;
         }

@@ -1221,9 +1221,7 @@ impl LightBvh {
         let root = self.child_probabilities_memo(0, sp, lobe, Some(memo), &mut searching);
         if let Some(p) = root {
             for (mass, &p) in out.iter_mut().zip(&p).take(self.cluster_count()) {
-                let mut pmf = self.p_tree;
-                pmf *= p;
-                *mass = pmf;
+                *mass = self.p_tree * p;
             }
         }
     }
