@@ -369,23 +369,7 @@ fn env_flag_replaces_the_toml_environment() {
 fn a_closed_stdout_pipe_is_not_a_panic() {
     let dir = scratch("cli-pipe");
     let exr = dir.join("a.exr");
-    let out = veach()
-        .args([
-            "render",
-            &asset("veach-mis/scene.toml"),
-            "--width",
-            "8",
-            "--height",
-            "4",
-            "--spp",
-            "1",
-            "-q",
-            "-o",
-        ])
-        .arg(&exr)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    write_constant_exr(&exr, 8, 4, 0.5);
     let scene = asset("veach-mis/scene.toml");
     let exr = exr.to_string_lossy().into_owned();
     for args in [

@@ -10,7 +10,7 @@ mod common;
 use common::{TestScene, lum};
 use glam::Vec3;
 use veach_integrator::{
-    DirectLighting, EmitterSplats, PinholeCamera, RenderSettings, render, replay_sample,
+    Balance, DirectLighting, EmitterSplats, PinholeCamera, RenderSettings, render, replay_sample,
 };
 use veach_lights::TriangleSampling;
 use veach_sampling::SamplerKind;
@@ -27,6 +27,22 @@ const Z_FAIL: f64 = 3.9;
 /// Looks down −Z from the origin, +Y up.
 fn camera() -> PinholeCamera {
     PinholeCamera::look_at(Vec3::ZERO, -Vec3::Z, Vec3::Y, YFOV_DEG.to_radians()).unwrap()
+}
+
+/// The estimator of every render here (the emission seen directly does not depend on it).
+const ESTIMATOR: DirectLighting<Balance> = DirectLighting {
+    weight: Balance,
+    light_samples: 1,
+    bsdf_samples: 1,
+};
+
+/// A lamp a third of a pixel wide (radius 0.1 at distance 10) centred on raster position
+/// (20, 11), a pixel corner, so that it straddles the pixels (19 … 20, 10 … 11).
+fn corner_lamp() -> TestScene {
+    let dir = camera().direction(20.0, 11.0, W, H);
+    let mut scene = TestScene::new(vec![]);
+    scene.add_sphere_light(dir * 10.0, 0.1, Vec3::splat(LE));
+    scene.finish()
 }
 
 /// The side of a pixel on the image plane at distance 1.
@@ -72,17 +88,12 @@ fn image_sum(
     sampler: SamplerKind,
     splats: EmitterSplats,
 ) -> (f64, f64) {
-    let estimator = DirectLighting {
-        weight: veach_integrator::Balance,
-        light_samples: 1,
-        bsdf_samples: 1,
-    };
     let sums: Vec<f64> = (0..seeds)
         .map(|seed| {
             let film = render(
                 scene,
                 &camera(),
-                &estimator,
+                &ESTIMATOR,
                 &settings(1000 + seed, spp, sampler, splats),
                 None,
                 &|_| {},
@@ -239,39 +250,22 @@ fn splats_cut_the_error_of_a_lamp_smaller_than_a_pixel() {
 /// (per-pixel z from the spread over seeds).
 #[test]
 fn splats_land_in_the_pixels_the_lamp_covers() {
-    // Raster position (20, 11) exactly: a pixel corner. Direction of raster (x, y):
-    let cam = camera();
-    let dir = cam.direction(20.0, 11.0, W, H);
-    let mut scene = TestScene::new(vec![]);
-    scene.add_sphere_light(dir * 10.0, 0.1, Vec3::splat(LE));
-    let scene = scene.finish();
-    let estimator = DirectLighting {
-        weight: veach_integrator::Balance,
-        light_samples: 1,
-        bsdf_samples: 1,
-    };
-    // Per pixel: the mean over seeds, its standard error from their spread, and the mean of
-    // the films' own variance of the mean.
-    let per_pixel = |splats: EmitterSplats, spp: u32, seeds: u64| -> Vec<(f64, f64, f64)> {
-        let films: Vec<Vec<(f64, f64)>> = (0..seeds)
+    let (cam, scene) = (camera(), corner_lamp());
+    // Per pixel: the mean over seeds and its standard error from their spread.
+    let per_pixel = |splats: EmitterSplats, spp: u32, seeds: u64| -> Vec<(f64, f64)> {
+        let films: Vec<Vec<f64>> = (0..seeds)
             .map(|seed| {
                 let s = settings(7 + seed, spp, SamplerKind::Independent, splats);
-                let film = render(&scene, &cam, &estimator, &s, None, &|_| {});
-                (0..W * H)
-                    .map(|i| {
-                        let p = film.pixel(i % W, i / W);
-                        (lum(p.mean), lum(p.variance_of_mean()))
-                    })
-                    .collect()
+                let film = render(&scene, &cam, &ESTIMATOR, &s, None, &|_| {});
+                film.mean().iter().map(|&c| lum(c)).collect()
             })
             .collect();
         let n = seeds as f64;
         (0..(W * H) as usize)
             .map(|i| {
-                let m = films.iter().map(|f| f[i].0).sum::<f64>() / n;
-                let v = films.iter().map(|f| (f[i].0 - m).powi(2)).sum::<f64>() / (n - 1.0);
-                let film_v = films.iter().map(|f| f[i].1).sum::<f64>() / n;
-                (m, (v / n).sqrt(), film_v)
+                let m = films.iter().map(|f| f[i]).sum::<f64>() / n;
+                let v = films.iter().map(|f| (f[i] - m).powi(2)).sum::<f64>() / (n - 1.0);
+                (m, (v / n).sqrt())
             })
             .collect()
     };
@@ -279,7 +273,7 @@ fn splats_land_in_the_pixels_the_lamp_covers() {
     let off = per_pixel(EmitterSplats::Off, 64, 32);
     let mut lit = 0;
     for i in 0..(W * H) as usize {
-        let ((ma, sa, _), (mo, so, _)) = (auto[i], off[i]);
+        let ((ma, sa), (mo, so)) = (auto[i], off[i]);
         let (x, y) = (i as u32 % W, i as u32 / W);
         let z = z_two_sided(ma - mo, (sa * sa + so * so).sqrt(), 1e-9);
         assert!(
@@ -299,17 +293,12 @@ fn splats_land_in_the_pixels_the_lamp_covers() {
 #[test]
 fn replay_includes_the_splats_of_its_sample_index() {
     let scene = sphere_scene(0.12, 15f64.to_radians());
-    let estimator = DirectLighting {
-        weight: veach_integrator::Balance,
-        light_samples: 1,
-        bsdf_samples: 1,
-    };
     let s = settings(3, 1, SamplerKind::Sobol, EmitterSplats::Auto);
-    let film = render(&scene, &camera(), &estimator, &s, None, &|_| {});
+    let film = render(&scene, &camera(), &ESTIMATOR, &s, None, &|_| {});
     let mut splatted = 0;
     for y in 0..H {
         for x in 0..W {
-            let r = replay_sample(&scene, &camera(), &estimator, &s, x, y, 0);
+            let r = replay_sample(&scene, &camera(), &ESTIMATOR, &s, x, y, 0);
             assert_eq!(
                 r.film_value().to_array().map(f32::to_bits),
                 film.pixel(x, y).mean.to_array().map(f32::to_bits),
@@ -330,22 +319,13 @@ fn replay_includes_the_splats_of_its_sample_index() {
 /// known to about ±20 %).
 #[test]
 fn the_variance_layer_includes_the_splats() {
-    let cam = camera();
-    let dir = cam.direction(20.0, 11.0, W, H);
-    let mut scene = TestScene::new(vec![]);
-    scene.add_sphere_light(dir * 10.0, 0.1, Vec3::splat(LE));
-    let scene = scene.finish();
-    let estimator = DirectLighting {
-        weight: veach_integrator::Balance,
-        light_samples: 1,
-        bsdf_samples: 1,
-    };
+    let (cam, scene) = (camera(), corner_lamp());
     let pixels = [(19, 10), (20, 10), (19, 11), (20, 11)];
     let seeds = 256u64;
     let (mut m, mut m2, mut film_var) = ([0.0; 4], [0.0; 4], [0.0; 4]);
     for seed in 0..seeds {
         let s = settings(7 + seed, 4, SamplerKind::Independent, EmitterSplats::Auto);
-        let film = render(&scene, &cam, &estimator, &s, None, &|_| {});
+        let film = render(&scene, &cam, &ESTIMATOR, &s, None, &|_| {});
         for (j, &(x, y)) in pixels.iter().enumerate() {
             let p = film.pixel(x, y);
             m[j] += lum(p.mean);
