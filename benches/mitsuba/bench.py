@@ -21,7 +21,10 @@ with β = 2 (src/integrators/direct.cpp: mis_weight squares both densities), so 
   --light-samples 1 --bsdf-samples 1 --mis power --seed S -o out.exr -q`, timed from process
   start to exit (scene load, BVH build and EXR write included). On the tess row also with
   `--triangle-sampling area`, the technique Mitsuba uses for mesh emitters (pick by area, then
-  uniform on the triangle; veach's default samples each triangle's solid angle).
+  uniform on the triangle; veach's default samples each triangle's solid angle). On both rows
+  also with `--emitter-splats off`: veach's default adds emitter splats (points on the emitters
+  in view traced to the camera, README "Emitters seen directly"), work Mitsuba's `direct`
+  does not do; this row shows what they cost per sample and what they buy in relMSE.
 * Mitsuba 3.9.1, `llvm_ad_rgb`, Dr.Jit's pool at T threads, with the `independent` and the
   `ldsampler` sampler: the scene is loaded once per sampler, one warm-up render (the JIT
   compile; Dr.Jit caches the kernel, and the seed is not baked into it) is excluded, then
@@ -227,6 +230,9 @@ def main():
     for key in rows:
         _, toml, xml = ROWS[key]
         configs.append((key, "veach", "veach", ()))
+        # Mitsuba's `direct` has no emitter splats: this row is veach doing Mitsuba's work per
+        # sample, so the splats' cost (and their gain in relMSE) is measured, not assumed.
+        configs.append((key, "veach --emitter-splats off", "veach", ("--emitter-splats", "off")))
         if key == "tess":
             configs.append((key, "veach --triangle-sampling area", "veach",
                             ("--triangle-sampling", "area")))
