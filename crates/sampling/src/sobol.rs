@@ -294,6 +294,46 @@ pub struct SobolSampler {
     /// What the last selection computed of the use it selects for, which the estimators draw
     /// right after it: a cache only (every draw is still the same function of key and draw).
     selected: Option<Selected>,
+    /// The single draws of the first shading point, computed when the sampler is made.
+    first: FirstVertex,
+}
+
+/// The single draws (`count` 1) of the camera and the first shading point's light and BSDF
+/// uses, 32-bit fixed point: computed together when the sampler is made, as five independent
+/// chains of multiplies the CPU overlaps, instead of one after another as the estimator asks
+/// for them. A cache only: each is the value the lazy path gives for that draw (tested).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct FirstVertex {
+    camera: [u32; 2],
+    light_select: u32,
+    light_point: [u32; 2],
+    bsdf_lobe: u32,
+    bsdf_direction: [u32; 2],
+}
+
+impl FirstVertex {
+    /// The draws of the point numbered `sample_index` (bit-reversed: `reversed`) in the pixel
+    /// of `pixel_hash`.
+    #[inline]
+    fn new(pixel_hash: u64, reversed: u32) -> Self {
+        let camera = UseSeeds::derive(pixel_hash, dims::CAMERA, 0);
+        let light = UseSeeds::derive(pixel_hash, dims::LIGHT_POINT, 0);
+        let bsdf = UseSeeds::derive(pixel_hash, dims::BSDF_DIRECTION, 0);
+        let light_z = UseSeeds::derive(pixel_hash, dims::LIGHT_SELECT, 0).x;
+        let bsdf_z = UseSeeds::derive(pixel_hash, dims::BSDF_LOBE, 0).x;
+        let light_n = laine_karras_permutation(reversed, light.shuffle).reverse_bits();
+        let bsdf_n = laine_karras_permutation(reversed, bsdf.shuffle).reverse_bits();
+        let selection = |shuffled: u32, z: u32| {
+            laine_karras_permutation(sobol_reversed(&SOBOL_2_REVERSED, shuffled), z).reverse_bits()
+        };
+        FirstVertex {
+            camera: owen_sobol_2d_reversed(reversed, &camera),
+            light_select: selection(light_n, light_z),
+            light_point: shuffled_2d(light_n, &light),
+            bsdf_lobe: selection(bsdf_n, bsdf_z),
+            bsdf_direction: shuffled_2d(bsdf_n, &bsdf),
+        }
+    }
 }
 
 /// The seeds and shuffled point number of a selected use's draw, as a selection computed them.
@@ -312,11 +352,14 @@ impl SobolSampler {
     /// `seed`.
     #[inline]
     pub fn new(seed: u64, pixel: u64, sample_index: u32) -> Self {
+        let pixel_hash = pixel_hash(seed, pixel);
+        let reversed_index = sample_index.reverse_bits();
         SobolSampler {
-            pixel_hash: pixel_hash(seed, pixel),
+            pixel_hash,
             index: sample_index,
-            reversed_index: sample_index.reverse_bits(),
+            reversed_index,
             selected: None,
+            first: FirstVertex::new(pixel_hash, reversed_index),
         }
     }
 
@@ -345,6 +388,13 @@ impl Sampler for SobolSampler {
     /// own coordinate scramble); every other 1-D use is the first coordinate of its own point.
     #[inline]
     fn sample_1d(&mut self, draw: Draw) -> f32 {
+        if draw.count == 1 && draw.index == 0 {
+            match draw.dimension {
+                dims::LIGHT_SELECT => return fixed_to_f32(self.first.light_select),
+                dims::BSDF_LOBE => return fixed_to_f32(self.first.bsdf_lobe),
+                _ => {}
+            }
+        }
         let (reversed, epoch) = self.point(draw);
         let own = UseSeeds::derive(self.pixel_hash, draw.dimension, epoch);
         let v = match dims::selected_use(draw.dimension) {
@@ -369,6 +419,17 @@ impl Sampler for SobolSampler {
 
     #[inline]
     fn sample_2d(&mut self, draw: Draw) -> Vec2 {
+        if draw.count == 1 && draw.index == 0 {
+            let first = match draw.dimension {
+                dims::CAMERA => Some(self.first.camera),
+                dims::LIGHT_POINT => Some(self.first.light_point),
+                dims::BSDF_DIRECTION => Some(self.first.bsdf_direction),
+                _ => None,
+            };
+            if let Some([x, y]) = first {
+                return Vec2::new(fixed_to_f32(x), fixed_to_f32(y));
+            }
+        }
         let (reversed, epoch) = self.point(draw);
         let [x, y] = match self.selected {
             Some(m) if (m.dimension, m.reversed, m.epoch) == (draw.dimension, reversed, epoch) => {
@@ -612,6 +673,68 @@ mod tests {
                     assert_eq!(
                         other.sample_2d(cam),
                         SobolSampler::new(seed, pixel, s).sample_2d(cam)
+                    );
+                }
+            }
+        }
+    }
+
+    /// The five single draws that [`FirstVertex`] computes up front are, each, the documented
+    /// function of key and draw: the camera and both technique points `owen_sobol_2d(s, seeds
+    /// of their dimension)`, both selections `owen_sobol_selection` with the selected use's
+    /// seeds. Draws of the same uses that are not single draws (`count` > 1, or the second
+    /// vertex) do not come from the cache.
+    #[test]
+    fn first_vertex_cache_is_the_documented_function() {
+        for (seed, pixel, s) in [
+            (0u64, 0u64, 0u32),
+            (3, 17, 5),
+            (9, 123_456, 77),
+            (1, 2, u32::MAX),
+        ] {
+            let h = pixel_hash(seed, pixel);
+            let point = |n: u32, d: u32| {
+                let [x, y] = owen_sobol_2d(n, &UseSeeds::derive(h, d, 0));
+                Vec2::new(fixed_to_f32(x), fixed_to_f32(y))
+            };
+            let selection = |n: u32, d: u32| {
+                let z = UseSeeds::derive(h, d, 0).x;
+                fixed_to_f32(owen_sobol_selection(n, &UseSeeds::derive(h, d + 1, 0), z))
+            };
+            let mut smp = SobolSampler::new(seed, pixel, s);
+            for d in [dims::CAMERA, dims::LIGHT_POINT, dims::BSDF_DIRECTION] {
+                assert_eq!(
+                    smp.sample_2d(Draw::once(d)),
+                    point(s, d),
+                    "2-D use {d}, s {s}"
+                );
+            }
+            for d in [dims::LIGHT_SELECT, dims::BSDF_LOBE] {
+                assert_eq!(
+                    smp.sample_1d(Draw::once(d)),
+                    selection(s, d),
+                    "selection {d}, s {s}"
+                );
+            }
+            // Not single draws: point number s·2 + 1, and the next vertex's dimensions.
+            let n = s.wrapping_mul(2).wrapping_add(1);
+            for d in [dims::LIGHT_POINT, dims::BSDF_DIRECTION] {
+                if s < u32::MAX / 2 {
+                    assert_eq!(
+                        smp.sample_2d(Draw::new(d, 1, 2)),
+                        point(n, d),
+                        "use {d}, 1 of 2"
+                    );
+                }
+                let v = d + dims::PER_VERTEX;
+                assert_eq!(smp.sample_2d(Draw::once(v)), point(s, v), "use {v}");
+            }
+            for d in [dims::LIGHT_SELECT, dims::BSDF_LOBE] {
+                if s < u32::MAX / 2 {
+                    assert_eq!(
+                        smp.sample_1d(Draw::new(d, 1, 2)),
+                        selection(n, d),
+                        "use {d}, 1 of 2"
                     );
                 }
             }
