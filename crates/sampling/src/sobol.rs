@@ -296,7 +296,18 @@ pub struct SobolSampler {
     selected: Option<Selected>,
     /// The single draws of the first shading point, computed when the sampler is made.
     first: FirstVertex,
+    /// The seeds of those five uses (epoch 0), which their draws of any `count` reuse.
+    first_seeds: [UseSeeds; 5],
 }
+
+/// The uses whose seeds [`SobolSampler`] keeps, in the order of its `first_seeds`.
+const FIRST_USES: [u32; 5] = [
+    dims::CAMERA,
+    dims::LIGHT_SELECT,
+    dims::LIGHT_POINT,
+    dims::BSDF_LOBE,
+    dims::BSDF_DIRECTION,
+];
 
 /// The single draws (`count` 1) of the camera and the first shading point's light and BSDF
 /// uses, 32-bit fixed point: computed together when the sampler is made, as five independent
@@ -312,15 +323,12 @@ struct FirstVertex {
 }
 
 impl FirstVertex {
-    /// The draws of the point numbered `sample_index` (bit-reversed: `reversed`) in the pixel
-    /// of `pixel_hash`.
+    /// The draws of the point numbered `sample_index` (bit-reversed: `reversed`), from the
+    /// seeds of [`FIRST_USES`] (epoch 0) in its pixel.
     #[inline]
-    fn new(pixel_hash: u64, reversed: u32) -> Self {
-        let camera = UseSeeds::derive(pixel_hash, dims::CAMERA, 0);
-        let light = UseSeeds::derive(pixel_hash, dims::LIGHT_POINT, 0);
-        let bsdf = UseSeeds::derive(pixel_hash, dims::BSDF_DIRECTION, 0);
-        let light_z = UseSeeds::derive(pixel_hash, dims::LIGHT_SELECT, 0).x;
-        let bsdf_z = UseSeeds::derive(pixel_hash, dims::BSDF_LOBE, 0).x;
+    fn new(seeds: &[UseSeeds; 5], reversed: u32) -> Self {
+        let [camera, light_select, light, bsdf_lobe, bsdf] = *seeds;
+        let (light_z, bsdf_z) = (light_select.x, bsdf_lobe.x);
         let light_n = laine_karras_permutation(reversed, light.shuffle).reverse_bits();
         let bsdf_n = laine_karras_permutation(reversed, bsdf.shuffle).reverse_bits();
         let selection = |shuffled: u32, z: u32| {
@@ -354,13 +362,26 @@ impl SobolSampler {
     pub fn new(seed: u64, pixel: u64, sample_index: u32) -> Self {
         let pixel_hash = pixel_hash(seed, pixel);
         let reversed_index = sample_index.reverse_bits();
+        let first_seeds = FIRST_USES.map(|d| UseSeeds::derive(pixel_hash, d, 0));
         SobolSampler {
             pixel_hash,
             index: sample_index,
             reversed_index,
             selected: None,
-            first: FirstVertex::new(pixel_hash, reversed_index),
+            first: FirstVertex::new(&first_seeds, reversed_index),
+            first_seeds,
         }
+    }
+
+    /// `UseSeeds::derive(pixel_hash, dimension, epoch)`, the kept copy for [`FIRST_USES`].
+    #[inline]
+    fn seeds(&self, dimension: u32, epoch: u32) -> UseSeeds {
+        if epoch == 0 {
+            if let Some(k) = FIRST_USES.iter().position(|&d| d == dimension) {
+                return self.first_seeds[k];
+            }
+        }
+        UseSeeds::derive(self.pixel_hash, dimension, epoch)
     }
 
     /// The point number `n = sample_index · count + index` of a draw: its low 32 bits,
@@ -396,11 +417,11 @@ impl Sampler for SobolSampler {
             }
         }
         let (reversed, epoch) = self.point(draw);
-        let own = UseSeeds::derive(self.pixel_hash, draw.dimension, epoch);
+        let own = self.seeds(draw.dimension, epoch);
         let v = match dims::selected_use(draw.dimension) {
             Some(dimension) => {
                 // owen_sobol_selection_reversed, keeping n' and the seeds for the point's draw.
-                let seeds = UseSeeds::derive(self.pixel_hash, dimension, epoch);
+                let seeds = self.seeds(dimension, epoch);
                 let shuffled = laine_karras_permutation(reversed, seeds.shuffle).reverse_bits();
                 self.selected = Some(Selected {
                     dimension,
@@ -435,10 +456,7 @@ impl Sampler for SobolSampler {
             Some(m) if (m.dimension, m.reversed, m.epoch) == (draw.dimension, reversed, epoch) => {
                 shuffled_2d(m.shuffled, &m.seeds)
             }
-            _ => owen_sobol_2d_reversed(
-                reversed,
-                &UseSeeds::derive(self.pixel_hash, draw.dimension, epoch),
-            ),
+            _ => owen_sobol_2d_reversed(reversed, &self.seeds(draw.dimension, epoch)),
         };
         Vec2::new(fixed_to_f32(x), fixed_to_f32(y))
     }
