@@ -652,14 +652,14 @@ mod tests {
 
     /// The point a selection selects for is the same whether the selection was drawn first
     /// (the cached seeds and shuffled number) or not, and a cache of another draw is not used.
+    /// (seed, pixel, sample index) of the cache tests: the zero key, small and large pixels, the
+    /// last sample index.
+    const SAMPLE_KEYS: [(u64, u64, u32); 4] =
+        [(0, 0, 0), (3, 17, 5), (9, 123_456, 77), (1, 2, u32::MAX)];
+
     #[test]
     fn selected_point_after_its_selection_is_the_same_point() {
-        for (seed, pixel, s) in [
-            (0u64, 0u64, 0u32),
-            (3, 17, 5),
-            (9, 123_456, 77),
-            (1, 2, u32::MAX),
-        ] {
+        for (seed, pixel, s) in SAMPLE_KEYS {
             for (sel, count) in [
                 (dims::LIGHT_SELECT, 1u32),
                 (dims::BSDF_LOBE, 3),
@@ -704,12 +704,7 @@ mod tests {
     /// vertex) do not come from the cache.
     #[test]
     fn first_vertex_cache_is_the_documented_function() {
-        for (seed, pixel, s) in [
-            (0u64, 0u64, 0u32),
-            (3, 17, 5),
-            (9, 123_456, 77),
-            (1, 2, u32::MAX),
-        ] {
+        for (seed, pixel, s) in SAMPLE_KEYS {
             let h = pixel_hash(seed, pixel);
             let point = |n: u32, d: u32| {
                 let [x, y] = owen_sobol_2d(n, &UseSeeds::derive(h, d, 0));
