@@ -650,13 +650,13 @@ mod tests {
         assert_eq!(dims::selected_use(dims::CAMERA + 1), None);
     }
 
-    /// The point a selection selects for is the same whether the selection was drawn first
-    /// (the cached seeds and shuffled number) or not, and a cache of another draw is not used.
     /// (seed, pixel, sample index) of the cache tests: the zero key, small and large pixels, the
     /// last sample index.
     const SAMPLE_KEYS: [(u64, u64, u32); 4] =
         [(0, 0, 0), (3, 17, 5), (9, 123_456, 77), (1, 2, u32::MAX)];
 
+    /// The point a selection selects for is the same whether the selection was drawn first
+    /// (the cached seeds and shuffled number) or not, and a cache of another draw is not used.
     #[test]
     fn selected_point_after_its_selection_is_the_same_point() {
         for (seed, pixel, s) in SAMPLE_KEYS {
