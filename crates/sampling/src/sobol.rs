@@ -280,6 +280,13 @@ pub fn owen_sobol_selection(index: u32, seeds: &UseSeeds, z_seed: u32) -> u32 {
 #[inline]
 fn owen_sobol_selection_reversed(reversed_index: u32, shuffle: u32, z_seed: u32) -> u32 {
     let shuffled = laine_karras_permutation(reversed_index, shuffle).reverse_bits();
+    selection_of_shuffled(shuffled, z_seed)
+}
+
+/// [`owen_sobol_selection`] from the shuffled number `n'` itself: Sobol dimension 2 of `n'`,
+/// Owen-scrambled with `z_seed`.
+#[inline]
+fn selection_of_shuffled(shuffled: u32, z_seed: u32) -> u32 {
     laine_karras_permutation(sobol_reversed(&SOBOL_2_REVERSED, shuffled), z_seed).reverse_bits()
 }
 
@@ -328,17 +335,13 @@ impl FirstVertex {
     #[inline]
     fn new(seeds: &[UseSeeds; 5], reversed: u32) -> Self {
         let [camera, light_select, light, bsdf_lobe, bsdf] = *seeds;
-        let (light_z, bsdf_z) = (light_select.x, bsdf_lobe.x);
         let light_n = laine_karras_permutation(reversed, light.shuffle).reverse_bits();
         let bsdf_n = laine_karras_permutation(reversed, bsdf.shuffle).reverse_bits();
-        let selection = |shuffled: u32, z: u32| {
-            laine_karras_permutation(sobol_reversed(&SOBOL_2_REVERSED, shuffled), z).reverse_bits()
-        };
         FirstVertex {
             camera: owen_sobol_2d_reversed(reversed, &camera),
-            light_select: selection(light_n, light_z),
+            light_select: selection_of_shuffled(light_n, light_select.x),
             light_point: shuffled_2d(light_n, &light),
-            bsdf_lobe: selection(bsdf_n, bsdf_z),
+            bsdf_lobe: selection_of_shuffled(bsdf_n, bsdf_lobe.x),
             bsdf_direction: shuffled_2d(bsdf_n, &bsdf),
         }
     }
@@ -430,8 +433,7 @@ impl Sampler for SobolSampler {
                     seeds,
                     shuffled,
                 });
-                laine_karras_permutation(sobol_reversed(&SOBOL_2_REVERSED, shuffled), own.x)
-                    .reverse_bits()
+                selection_of_shuffled(shuffled, own.x)
             }
             None => owen_sobol_1d_reversed(reversed, &own),
         };
@@ -729,26 +731,22 @@ mod tests {
                     "selection {d}, s {s}"
                 );
             }
-            // Not single draws: point number s·2 + 1, and the next vertex's dimensions.
-            let n = s.wrapping_mul(2).wrapping_add(1);
+            // Not single draws: the next vertex's dimensions, and point number 2s + 1 (within
+            // epoch 0, whose seeds `point` and `selection` use).
             for d in [dims::LIGHT_POINT, dims::BSDF_DIRECTION] {
-                if s < u32::MAX / 2 {
-                    assert_eq!(
-                        smp.sample_2d(Draw::new(d, 1, 2)),
-                        point(n, d),
-                        "use {d}, 1 of 2"
-                    );
-                }
                 let v = d + dims::PER_VERTEX;
                 assert_eq!(smp.sample_2d(Draw::once(v)), point(s, v), "use {v}");
             }
-            for d in [dims::LIGHT_SELECT, dims::BSDF_LOBE] {
-                if s < u32::MAX / 2 {
-                    assert_eq!(
-                        smp.sample_1d(Draw::new(d, 1, 2)),
-                        selection(n, d),
-                        "use {d}, 1 of 2"
-                    );
+            if s < u32::MAX / 2 {
+                let n = 2 * s + 1;
+                for (sel, d) in [
+                    (dims::LIGHT_SELECT, dims::LIGHT_POINT),
+                    (dims::BSDF_LOBE, dims::BSDF_DIRECTION),
+                ] {
+                    let z = smp.sample_1d(Draw::new(sel, 1, 2));
+                    assert_eq!(z, selection(n, sel), "use {sel}, 1 of 2");
+                    let p = smp.sample_2d(Draw::new(d, 1, 2));
+                    assert_eq!(p, point(n, d), "use {d}, 1 of 2");
                 }
             }
         }
