@@ -297,7 +297,10 @@ Written by benches/mitsuba/make_scenes.py; do not edit.
 {integrator}"""
 
 
-def mis_xml(src, tess_obj_from_xml):
+def mis_xml(src, tess_obj_from_xml, plate_model="ggx"):
+    """Mitsuba XML body of the lecture's scene; `plate_model` 'ggx' (roughconductor, the model
+    both renderers ship) or 'ward' (`ward_veach`, the plugin of `ward.py`, which the script that
+    loads the file registers)."""
     plates = {}
     lines = []
     direct = """    <integrator type="direct">
@@ -306,7 +309,19 @@ def mis_xml(src, tess_obj_from_xml):
     </integrator>
 """
     for name, m in src["materials"].items():
-        if m["type"] == "ward":
+        if m["type"] == "ward" and plate_model == "ward":
+            assert len(set(m["rho_d"])) == 1 and len(set(m["rho_s"])) == 1, "grey plates only"
+            plates[name] = m["alpha"]
+            lines.append(f"""    <bsdf type="twosided" id="{name}">
+        <bsdf type="ward_veach">
+            <float name="alpha" value="{fmt(m['alpha'])}"/>
+            <float name="rho_d" value="{fmt(m['rho_d'][0])}"/>
+            <float name="rho_s" value="{fmt(m['rho_s'][0])}"/>
+            <string name="warp" value="$ward_warp"/>
+        </bsdf>
+    </bsdf>
+""")
+        elif m["type"] == "ward":
             plates[name] = m["alpha"]
             lines.append(f"""    <bsdf type="twosided" id="{name}">
         <bsdf type="roughconductor">
@@ -423,6 +438,18 @@ def make_mis():
             f.write(sensor_xml(cam, w, h))
             f.write(body)
             f.write("</scene>\n")
+
+    # The lecture's scene itself (Ward plates) for Mitsuba, through the ward_veach plugin.
+    direct, body = mis_xml(src, None, "ward")
+    comment = ("Mitsuba 3 twin of assets/veach-mis/scene.toml itself: four analytic sphere lights,\n"
+               "Ward plates (the ward_veach plugin of benches/mitsuba/ward.py: register it before\n"
+               "loading), box filter, direct 1 + 1 (power heuristic).")
+    with open(os.path.join(HERE, "veach-mis-ward.xml"), "w", newline="\n") as f:
+        f.write(xml_header(comment, '    <default name="ward_warp" value="concentric"/>\n' + direct,
+                           w, h, spp))
+        f.write(sensor_xml(cam, w, h))
+        f.write(body)
+        f.write("</scene>\n")
 
 
 # --- the Cornell box ------------------------------------------------------------------------

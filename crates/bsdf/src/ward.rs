@@ -7,7 +7,9 @@ use crate::{
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
 use veach_sampling::PdfSolidAngle;
-use veach_sampling::warp::{pdf_cosine_hemisphere, sample_cosine_hemisphere};
+use veach_sampling::warp::{
+    pdf_cosine_hemisphere, sample_concentric_polar, sample_cosine_hemisphere,
+};
 
 /// Exponents `e` of `exp(−e)` beyond which the specular lobe (and its density) is taken as 0:
 /// `exp(−80) ≈ 2·10⁻³⁵` relative to the lobe's peak. The sampler never goes beyond e = 16.7
@@ -36,11 +38,15 @@ const EXP_CUTOFF: f32 = 80.0;
 /// The specular lobe is chosen with probability `P_s = lum(ρs) / (lum(ρs) + lum(ρd))`
 /// ([`luminance`]), the diffuse one otherwise (a black BRDF samples the diffuse lobe).
 ///
-/// * Specular: a half vector ĥ with
-///   `φh = atan(αy/αx · tan 2πu₁)` (in the quadrant of 2πu₁; computed as the direction of
-///   `(αx cos 2πu₁, αy sin 2πu₁)`), and
-///   `tan²θh = −ln(1 − u₀) / (cos²φh/αx² + sin²φh/αy²)` (1 − u₀ ∈ (0, 1], so the logarithm is
-///   finite; −ln(1 − u₀) ≤ 16.7 for u₀ ≤ 1 − 2⁻²⁴), whose solid-angle density is
+/// * Specular: with (r, φ) the polar form of u under Shirley & Chiu's concentric map
+///   ([`sample_concentric_polar`]: r² and φ/2π are uniform and independent, so they stand for
+///   Walter's (u₀, u₁) with the same density, while cells of the square stay compact — which
+///   keeps low-discrepancy points stratified on the lobe), a half vector ĥ with
+///   `φh = atan(αy/αx · tan φ)` (in the quadrant of φ; computed as the direction of
+///   `(αx cos φ, αy sin φ)`), and
+///   `tan²θh = −ln(1 − r²) / (cos²φh/αx² + sin²φh/αy²)` (1 − r² ∈ (0, 1], so the logarithm is
+///   finite: r² is clamped to 1 − 2⁻²⁴, the largest `f32` below 1 — the concentric map reaches
+///   r = 1 on two edges of the square —, so −ln(1 − r²) ≤ 16.7), whose solid-angle density is
 ///   `p(ĥ) = exp(−tan²θh (cos²φh/αx² + sin²φh/αy²)) / (π αx αy cos³θh)`, with
 ///   `tan²θh (…)` evaluated as `((ĥx/αx)² + (ĥy/αy)²)/ĥz²` (no angles, no tan² overflow).
 ///   Then `ωi = reflect(ωo, ĥ)`, with density `p(ωi) = p(ĥ) / (4 |ωo·ĥ|)`; a reflection below
@@ -163,14 +169,17 @@ impl Ward {
     /// Walter's half-vector sampler (see the type docs); density [`Ward::half_vector_pdf`].
     #[inline]
     fn sample_half_vector(&self, u: Vec2) -> Vec3 {
-        let (s, c) = (2.0 * PI * u.y).sin_cos();
-        // φh = atan(αy/αx · tan 2πu₁) in the quadrant of 2πu₁.
-        let d = Vec2::new(self.alpha_x * c, self.alpha_y * s);
+        // (r², φ) uniform and independent, in place of (u₀, 2πu₁).
+        let (r, dir) = sample_concentric_polar(u);
+        // φh = atan(αy/αx · tan φ) in the quadrant of φ.
+        let d = Vec2::new(self.alpha_x * dir.x, self.alpha_y * dir.y);
         let d = d / d.length(); // |d| ≥ MIN_ALPHA > 0
         let denom =
             d.x * d.x / (self.alpha_x * self.alpha_x) + d.y * d.y / (self.alpha_y * self.alpha_y);
-        // −ln(1 − u₀) ∈ [0, 16.7] for u₀ ∈ [0, 1 − 2⁻²⁴].
-        let tan2 = -(-u.x).ln_1p() / denom;
+        // r = 1 on the square's edges u₀ = 0 and u₁ = 0; with r² ≤ 1 − 2⁻²⁴ (the largest f32
+        // below 1), −ln(1 − r²) ∈ [0, 16.7].
+        let r2 = (r * r).min(1.0 - f32::EPSILON / 2.0);
+        let tan2 = -(-r2).ln_1p() / denom;
         let cos_t = 1.0 / (1.0 + tan2).sqrt();
         let sin_t = (tan2 / (1.0 + tan2)).sqrt();
         Vec3::new(sin_t * d.x, sin_t * d.y, cos_t)

@@ -9,7 +9,7 @@ mod spherical_triangle;
 mod triangle;
 
 pub use cone::UniformCone;
-pub use disk::{pdf_concentric_disk, sample_concentric_disk};
+pub use disk::{pdf_concentric_disk, sample_concentric_disk, sample_concentric_polar};
 pub use hemisphere::{
     pdf_cosine_hemisphere, pdf_uniform_hemisphere, sample_cosine_hemisphere,
     sample_uniform_hemisphere,

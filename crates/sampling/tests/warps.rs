@@ -11,7 +11,7 @@ use veach_sampling::warp::*;
 use veach_sampling::{AliasTable, Pcg32};
 
 /// Number of positive χ² cases in this file (for the Šidák correction).
-const CASES: usize = 13;
+const CASES: usize = 14;
 const SAMPLES: usize = 1_000_000;
 
 fn significance() -> f64 {
@@ -483,4 +483,91 @@ fn negative_alias_harness_rejects_naive_pmf() {
     }
     let exp = vec![SAMPLES as f64 / 4.0; 4];
     assert!(!chi2_from_counts(&obs, &exp, 5.0, SAMPLES as f64).passes(significance()));
+}
+
+/// The largest `D² / Ω` over the images of the 16 × 16 cells of the square under `warp`: D the
+/// largest angle between two points of a cell's image (its boundary, 8 points per edge), Ω
+/// the cell's solid angle (`total / 256` for a warp uniform in solid angle). A square patch of
+/// a plane has 2; a thin wedge or arc much more.
+fn worst_cell_elongation(warp: impl Fn(Vec2) -> Vec3, total: f64) -> f64 {
+    const N: usize = 16;
+    const PER_EDGE: usize = 8;
+    let mut worst = 0.0f64;
+    for i in 0..N {
+        for j in 0..N {
+            let mut boundary = Vec::new();
+            for k in 0..PER_EDGE {
+                let t = k as f32 / PER_EDGE as f32;
+                let (x0, y0, d) = (i as f32 / N as f32, j as f32 / N as f32, 1.0 / N as f32);
+                // Just inside the cell, so that no edge point is 1.
+                let e = 1e-6;
+                for (x, y) in [
+                    (x0 + t * d, y0 + e),
+                    (x0 + d - e, y0 + t * d),
+                    (x0 + d - t * d, y0 + d - e),
+                    (x0 + e, y0 + d - t * d),
+                ] {
+                    boundary.push(warp(Vec2::new(x, y)).as_dvec3().normalize());
+                }
+            }
+            let mut diameter = 0.0f64;
+            for a in &boundary {
+                for b in &boundary {
+                    diameter = diameter.max(a.dot(*b).clamp(-1.0, 1.0).acos());
+                }
+            }
+            worst = worst.max(diameter * diameter / (total / (N * N) as f64));
+        }
+    }
+    worst
+}
+
+/// The cone's sampler sends every cell of the square to a compact patch of the cone (the
+/// concentric map's polar form), which is what keeps a low-discrepancy point set stratified on
+/// it. Its negative twin is the textbook polar form `1 − cos θ = u₀ (1 − cos θmax), φ = 2π u₁`,
+/// of the same density, whose cells at u₀ → 1 are arcs: it must fail the same bound.
+#[test]
+fn cone_cells_stay_compact() {
+    for s2 in [1e-6f32, 0.01, 0.25] {
+        let cone = UniformCone::from_sin2_theta_max(s2);
+        let total = cone.solid_angle() as f64;
+        let concentric = worst_cell_elongation(|u| cone.sample(u), total);
+        let omc = cone.one_minus_cos_theta_max();
+        let polar = worst_cell_elongation(
+            |u| {
+                let one_minus_cos = u.x * omc;
+                let sin = (one_minus_cos * (2.0 - one_minus_cos)).sqrt();
+                let (s, c) = (2.0 * std::f32::consts::PI * u.y).sin_cos();
+                Vec3::new(sin * c, sin * s, 1.0 - one_minus_cos)
+            },
+            total,
+        );
+        println!("sin²θmax = {s2}: worst D²/Ω concentric {concentric:.2}, polar {polar:.2}");
+        assert!(concentric < 6.0, "sin²θmax = {s2}: {concentric}");
+        assert!(polar > 6.0, "the polar form passed: {polar}");
+    }
+}
+
+/// The polar form of the concentric map is the disk map itself: `r · dir` is bitwise
+/// [`sample_concentric_disk`], r ∈ [0, 1], |dir| = 1; and (r², φ/2π) is uniform on the square
+/// (χ² on a 16 × 16 grid), the property every warp that takes it for (u₀, u₁) relies on.
+#[test]
+fn concentric_polar_form_is_the_disk_map_with_uniform_r2_and_phi() {
+    let mut rng = Pcg32::new(41, 42);
+    let n = 16usize;
+    let mut counts = vec![0.0f64; n * n];
+    for _ in 0..SAMPLES {
+        let u = rng.next_2d();
+        let (r, dir) = sample_concentric_polar(u);
+        assert_eq!(r * dir, sample_concentric_disk(u), "u = {u}");
+        assert!((0.0..=1.0).contains(&r), "r = {r}");
+        assert!((dir.length() - 1.0).abs() < 1e-6, "|dir| = {}", dir.length());
+        let phi = dir.y.atan2(dir.x).rem_euclid(2.0 * std::f32::consts::PI);
+        let a = ((r * r) * n as f32).min(n as f32 - 1.0) as usize;
+        let b = (phi / (2.0 * std::f32::consts::PI) * n as f32).min(n as f32 - 1.0) as usize;
+        counts[a * n + b] += 1.0;
+    }
+    let expected = vec![SAMPLES as f64 / (n * n) as f64; n * n];
+    let o = chi2_from_counts(&counts, &expected, 5.0, SAMPLES as f64);
+    check("concentric polar (r², φ)", o);
 }

@@ -1,4 +1,5 @@
 use crate::measure::PdfSolidAngle;
+use super::disk::sample_concentric_polar;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -55,15 +56,25 @@ impl UniformCone {
         2.0 * PI * self.one_minus_cos_theta_max
     }
 
-    /// A direction uniform in the cone around +z: 1 − cos θ = u₀ (1 − cos θmax), φ = 2π u₁.
-    /// sin θ is computed as √((1 − cos θ)(1 + cos θ)), without cancellation for tiny cones.
+    /// A direction uniform in the cone around +z: with (r, φ) the concentric map's polar form
+    /// of u ([`sample_concentric_polar`]; r² and φ are uniform and independent),
+    /// `1 − cos θ = r² (1 − cos θmax)` and azimuth φ. sin θ is computed as
+    /// √((1 − cos θ)(1 + cos θ)), without cancellation for tiny cones.
+    ///
+    /// The density is that of the polar form `1 − cos θ = u₀ (1 − cos θmax), φ = 2π u₁`
+    /// (pbrt-v4's `SampleUniformCone`), but a cell of the square lands on a compact patch of
+    /// the cone instead of a thin wedge or arc, so low-discrepancy points stay stratified on it:
+    /// a small light's highlight under a sharp lobe is such a patch. On `assets/veach-mis` at
+    /// 64 spp this lowered Sobol's relMSE by 5 % (24 seeds, light BVH and emitter splats) and
+    /// by 17 % with uniform light selection and no splats (8 seeds; README, "Where veach-mis's
+    /// remaining error is").
     #[inline]
     pub fn sample(&self, u: Vec2) -> Vec3 {
-        let one_minus_cos = u.x * self.one_minus_cos_theta_max;
+        let (r, dir) = sample_concentric_polar(u);
+        let one_minus_cos = r * r * self.one_minus_cos_theta_max;
         let cos_theta = 1.0 - one_minus_cos;
         let sin_theta = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt();
-        let (s, c) = (2.0 * PI * u.y).sin_cos();
-        Vec3::new(sin_theta * c, sin_theta * s, cos_theta)
+        Vec3::new(sin_theta * dir.x, sin_theta * dir.y, cos_theta)
     }
 
     /// Density of [`UniformCone::sample`] with respect to solid angle: 1 / (2π (1 − cos θmax))

@@ -6,9 +6,28 @@ use std::f32::consts::{FRAC_PI_2, FRAC_PI_4};
 /// [0, 1)² onto the unit disk; uniform in area, continuous, and area-preserving up to a constant.
 #[inline]
 pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
+    let (r, dir) = sample_concentric_polar(u);
+    r * dir
+}
+
+/// [`sample_concentric_disk`] in polar form: the radius r ∈ [0, 1) and the unit direction
+/// (cos φ, sin φ) of the same disk point (the direction is +x at the centre).
+///
+/// Because the map is area-preserving onto the disk, r² and φ are uniform on [0, 1) and
+/// [0, 2π) and independent: the pair (r², φ/2π) has the distribution of a uniform point of the
+/// square, so any warp written in polar form — a radial quantity from u₀, an azimuth 2πu₁ —
+/// keeps its density when it takes r² for u₀ and φ for 2πu₁ instead. What changes is only
+/// which point of the square lands where: the polar form sends the whole edge u₀ = 0 to one
+/// point and stretches the cells of the square along the azimuth into thin wedges and arcs,
+/// while the concentric map sends each cell to a compact region of nearly the same shape.
+/// Stratified and low-discrepancy points keep their stratification in the warped domain only as
+/// far as the warp keeps cells compact (Shirley & Chiu 1997, §1), which is why the cone and
+/// Ward's half-vector sampler go through this map.
+#[inline]
+pub fn sample_concentric_polar(u: Vec2) -> (f32, Vec2) {
     let o = 2.0 * u - Vec2::ONE;
     if o.x == 0.0 && o.y == 0.0 {
-        return Vec2::ZERO;
+        return (0.0, Vec2::X);
     }
     let (r, theta) = if o.x.abs() > o.y.abs() {
         (o.x, FRAC_PI_4 * (o.y / o.x))
@@ -16,7 +35,12 @@ pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
         (o.y, FRAC_PI_2 - FRAC_PI_4 * (o.x / o.y))
     };
     let (s, c) = theta.sin_cos();
-    r * Vec2::new(c, s)
+    // A negative r is the opposite side: r (c, s) = |r| (−c, −s), exactly.
+    if r < 0.0 {
+        (-r, Vec2::new(-c, -s))
+    } else {
+        (r, Vec2::new(c, s))
+    }
 }
 
 /// Density of [`sample_concentric_disk`] with respect to area on the unit disk: 1/π inside,

@@ -1,0 +1,229 @@
+#!/usr/bin/env python3
+"""Low-discrepancy samplers of veach and Mitsuba 3 on the same plates (issue 12).
+
+    bash benches/mitsuba/install.sh            # once
+    cargo build --release --bin veach
+    python3 benches/mitsuba/samplers.py [--rows ward,ggx] [--width 320] [--height 180]
+                                        [--spp 64] [--seeds 8] [--ref-spp 4096]
+                                        [--mitsuba-ref-spp 16384] [--out target/mitsuba-samplers]
+
+Issue 12 asks for Sobol ≤ 0.25× independent's relMSE on `assets/veach-mis` at 64 spp, quoting
+Mitsuba's `ldsampler` at 0.24× with a Ward plugin. Mitsuba 3 ships no Ward model, so
+`ward.py` is veach's Ward as a Mitsuba plugin, and this script measures both renderers' samplers
+on the same two scenes:
+
+* `ward`: the lecture's scene itself, `assets/veach-mis/scene.toml` / `veach-mis-ward.xml`
+  (Ward plates through the plugin);
+* `ggx`: the GGX twin, `veach-mis-ggx.toml` / `veach-mis-ggx.xml` (the bench's `mis` row).
+
+Each renderer: 1 light + 1 BSDF sample, the power heuristic (Mitsuba `direct`'s), 2 threads,
+`--spp` spp, seeds 1 … `--seeds`; veach with `--sampler independent` and `sobol` (and its
+default light selection, the light BVH; plus `--light-sampler uniform`, Mitsuba's uniform
+choice among the emitters; plus uniform with `--emitter-splats off`, which leaves the lamps seen
+directly to the camera rays alone, as Mitsuba's `direct` does); Mitsuba with `independent`,
+`ldsampler` and `multijitter` (on the Ward row also `ldsampler` with the plugin's polar warp). relMSE
+(compare.py's: mean over pixels and channels of (x − r)²/(r² + 0.01)) against the renderer's own
+converged reference: veach at `--ref-spp` with Sobol (seed 1000), Mitsuba at `--mitsuba-ref-spp`
+with `independent` in passes of 256 spp (seeds 1000 + k) — neither is a prefix of a render
+measured. The references also pass the twin check (image mean within 1 %, 16 × 16 blocks
+within 3 %), so both renderers integrate the same image.
+
+Printed per row: median relMSE over the seeds of each configuration, the ratio of each
+low-discrepancy sampler to its renderer's independent (medians), and the same ratio per
+horizontal band of the image (the plates are horizontal bands: the median over the seeds of the
+band's relMSE), so the two renderers' gains can be compared plate by plate. Writes
+`--out`/samplers.json and `--out`/samplers-table.md.
+"""
+
+import argparse
+import hashlib
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import compare  # noqa: E402
+import mitsuba_env  # noqa: E402
+import ward  # noqa: E402
+
+HERE = mitsuba_env.HERE
+ROOT = mitsuba_env.ROOT
+
+ROWS = {
+    "ward": ("the lecture's scene (Ward plates)", os.path.join(ROOT, "assets", "veach-mis",
+                                                               "scene.toml"),
+             os.path.join(HERE, "veach-mis-ward.xml")),
+    "ggx": ("its GGX twin", os.path.join(HERE, "veach-mis-ggx.toml"),
+            os.path.join(HERE, "veach-mis-ggx.xml")),
+}
+VEACH_CONFIGS = [
+    ("veach independent", ["--sampler", "independent"]),
+    ("veach sobol", ["--sampler", "sobol"]),
+    ("veach independent, uniform selection", ["--sampler", "independent",
+                                               "--light-sampler", "uniform"]),
+    ("veach sobol, uniform selection", ["--sampler", "sobol", "--light-sampler", "uniform"]),
+    ("veach independent, uniform, splats off", ["--sampler", "independent", "--light-sampler",
+                                                "uniform", "--emitter-splats", "off"]),
+    ("veach sobol, uniform, splats off", ["--sampler", "sobol", "--light-sampler", "uniform",
+                                          "--emitter-splats", "off"]),
+]
+# (name, sampler, extra scene parameters): the Ward row also renders ldsampler with Walter's
+# polar warp of the half vector (`ward.py`), to show what the warp does in Mitsuba too.
+MITSUBA_CONFIGS = [
+    ("Mitsuba independent", "independent", {}),
+    ("Mitsuba ldsampler", "ldsampler", {}),
+    ("Mitsuba multijitter", "multijitter", {}),
+    ("Mitsuba ldsampler, polar Ward warp", "ldsampler", {"ward_warp": "polar"}),
+]
+# (low-discrepancy configuration, its independent baseline)
+RATIOS = [
+    ("veach sobol", "veach independent"),
+    ("veach sobol, uniform selection", "veach independent, uniform selection"),
+    ("veach sobol, uniform, splats off", "veach independent, uniform, splats off"),
+    ("Mitsuba ldsampler", "Mitsuba independent"),
+    ("Mitsuba multijitter", "Mitsuba independent"),
+    ("Mitsuba ldsampler, polar Ward warp", "Mitsuba independent"),
+]
+BANDS = 10
+
+
+def digest(path, extra):
+    h = hashlib.sha256(extra.encode())
+    with open(path, "rb") as f:
+        h.update(f.read())
+    return h.hexdigest()[:16]
+
+
+def veach_render(args, toml, spp, seed, out, extra):
+    cmd = [args.veach, "render", toml, "--spp", str(spp), "--width", str(args.width),
+           "--height", str(args.height), "--threads", "2", "--light-samples", "1",
+           "--bsdf-samples", "1", "--mis", "power", "--seed", str(seed), "-o", out, "-q", *extra]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"veach failed ({r.returncode}): {r.stderr.strip()}")
+    return compare.read_exr(out)
+
+
+def rel_mse_map(x, r):
+    return ((x - r) ** 2 / (r * r + 0.01)).mean(axis=2)
+
+
+def band_means(m):
+    edges = np.linspace(0, m.shape[0], BANDS + 1).round().astype(int)
+    return [float(m[a:b].mean()) for a, b in zip(edges[:-1], edges[1:])]
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--rows", default="ward,ggx")
+    p.add_argument("--width", type=int, default=320)
+    p.add_argument("--height", type=int, default=180)
+    p.add_argument("--spp", type=int, default=64)
+    p.add_argument("--seeds", type=int, default=8)
+    p.add_argument("--ref-spp", type=int, default=4096)
+    p.add_argument("--mitsuba-ref-spp", type=int, default=16384)
+    p.add_argument("--out", default=os.path.join(ROOT, "target", "mitsuba-samplers"))
+    p.add_argument("--veach", default=os.path.join(ROOT, "target", "release", "veach"))
+    args = p.parse_args()
+    rows = [r for r in args.rows.split(",") if r]
+    for r in rows:
+        if r not in ROWS:
+            sys.exit(f"unknown row {r!r} (rows: {', '.join(ROWS)})")
+    if not os.path.exists(args.veach):
+        sys.exit(f"{args.veach} not found: cargo build --release --bin veach")
+    os.makedirs(args.out, exist_ok=True)
+    mi, dr = mitsuba_env.load("llvm_ad_rgb", threads=2)
+    ward.register(mi, dr)
+    size = f"{args.width}x{args.height}"
+    load_before = os.getloadavg()
+    t_start = time.perf_counter()
+
+    report = {"args": vars(args), "rows": {}}
+    lines = []
+    for key in rows:
+        what, toml, xml = ROWS[key]
+        # References.
+        vref_p = os.path.join(args.out, f"ref-veach-{key}-{size}-{args.ref_spp}-"
+                                        f"{digest(toml, f'{size} {args.ref_spp} sobol 1000')}.exr")
+        if not os.path.exists(vref_p):
+            print(f"[{key}] veach reference, {args.ref_spp} spp ...", flush=True)
+            veach_render(args, toml, args.ref_spp, 1000, vref_p, ["--sampler", "sobol"])
+        mref_p = os.path.join(args.out, f"ref-mitsuba-{key}-{size}-{args.mitsuba_ref_spp}-"
+                                        f"{digest(xml, f'{size} {args.mitsuba_ref_spp} indep')}.exr")
+        if not os.path.exists(mref_p):
+            print(f"[{key}] Mitsuba reference, {args.mitsuba_ref_spp} spp ...", flush=True)
+            s = mi.load_file(xml, spp=256, width=args.width, height=args.height,
+                             sampler="independent")
+            n = max(1, args.mitsuba_ref_spp // 256)
+            acc = sum(np.array(mi.render(s, seed=1000 + k), dtype=np.float64) for k in range(n))
+            mi.Bitmap((acc / n).astype(np.float32)).write(mref_p)
+        vref, mref = compare.read_exr(vref_p), compare.read_exr(mref_p)
+        twin = compare.compare(vref, mref)
+        print(f"[{key}] twin check (veach {args.ref_spp} spp vs Mitsuba "
+              f"{args.mitsuba_ref_spp} spp):\n"
+              + compare.report(twin, "veach", "Mitsuba").split("\n", 1)[1], flush=True)
+
+        # Measured renders.
+        maps = {}
+        for name, extra in VEACH_CONFIGS:
+            out = os.path.join(args.out, "veach-tmp.exr")
+            maps[name] = [rel_mse_map(veach_render(args, toml, args.spp, seed, out, extra), vref)
+                          for seed in range(1, args.seeds + 1)]
+            print(f"[{key}] {name}: median relMSE "
+                  f"{statistics.median(m.mean() for m in maps[name]):.4g}", flush=True)
+        for name, sampler, params in MITSUBA_CONFIGS:
+            if params and key != "ward":
+                continue
+            s = mi.load_file(xml, spp=args.spp, width=args.width, height=args.height,
+                             sampler=sampler, **params)
+            maps[name] = [rel_mse_map(np.array(mi.render(s, seed=seed), dtype=np.float64), mref)
+                          for seed in range(1, args.seeds + 1)]
+            print(f"[{key}] {name}: median relMSE "
+                  f"{statistics.median(m.mean() for m in maps[name]):.4g}", flush=True)
+
+        med = {n: statistics.median(float(m.mean()) for m in ms) for n, ms in maps.items()}
+        bands = {n: [statistics.median(b[i] for b in (band_means(m) for m in ms))
+                     for i in range(BANDS)] for n, ms in maps.items()}
+        row = {"twin": {k: v for k, v in twin.items() if k != "worst_blocks"},
+               "median_rel_mse": med,
+               "per_seed": {n: [float(m.mean()) for m in ms] for n, ms in maps.items()},
+               "bands": bands}
+        report["rows"][key] = row
+
+        ok = "passes" if twin.get("ok") else "FAILS"
+        lines.append(f"### {key}: {what}, {size}, {args.spp} spp, {args.seeds} seeds "
+                     f"(twin check {ok})\n")
+        lines.append("| configuration | median relMSE |")
+        lines.append("|---|---:|")
+        for n in med:
+            lines.append(f"| {n} | {med[n]:.3e} |")
+        lines.append("")
+        lines.append("| ratio | whole image | " + " | ".join(f"band {i + 1}" for i in range(BANDS))
+                     + " |")
+        lines.append("|---|---:|" + "---:|" * BANDS)
+        for lo, base in RATIOS:
+            if lo not in med:
+                continue
+            per = " | ".join(f"{bands[lo][i] / bands[base][i]:.2f}" for i in range(BANDS))
+            lines.append(f"| {lo} / {base} | **{med[lo] / med[base]:.3f}** | {per} |")
+        lines.append("")
+
+    load_after = os.getloadavg()
+    lines.append(f"Bands are the image's rows cut into {BANDS} equal parts, top to bottom. "
+                 f"2 threads; load {load_before[0]:.2f} -> {load_after[0]:.2f}; "
+                 f"{time.perf_counter() - t_start:.0f} s.")
+    table = "\n".join(lines)
+    print("\n" + table)
+    with open(os.path.join(args.out, "samplers-table.md"), "w") as f:
+        f.write(table + "\n")
+    with open(os.path.join(args.out, "samplers.json"), "w") as f:
+        json.dump(report, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
