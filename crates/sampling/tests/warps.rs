@@ -561,7 +561,11 @@ fn concentric_polar_form_is_the_disk_map_with_uniform_r2_and_phi() {
         let (r, dir) = sample_concentric_polar(u);
         assert_eq!(r * dir, sample_concentric_disk(u), "u = {u}");
         assert!((0.0..=1.0).contains(&r), "r = {r}");
-        assert!((dir.length() - 1.0).abs() < 1e-6, "|dir| = {}", dir.length());
+        assert!(
+            (dir.length() - 1.0).abs() < 1e-6,
+            "|dir| = {}",
+            dir.length()
+        );
         let phi = dir.y.atan2(dir.x).rem_euclid(2.0 * std::f32::consts::PI);
         let a = ((r * r) * n as f32).min(n as f32 - 1.0) as usize;
         let b = (phi / (2.0 * std::f32::consts::PI) * n as f32).min(n as f32 - 1.0) as usize;

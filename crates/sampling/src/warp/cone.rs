@@ -1,5 +1,5 @@
-use crate::measure::PdfSolidAngle;
 use super::disk::sample_concentric_polar;
+use crate::measure::PdfSolidAngle;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
