@@ -195,12 +195,7 @@ def main():
     p.add_argument("--check-only", action="store_true",
                    help="only the references and the twin check")
     args = p.parse_args()
-    rows = [r for r in args.rows.split(",") if r]
-    for r in rows:
-        if r not in ROWS:
-            sys.exit(f"unknown row {r!r} (rows: {', '.join(ROWS)})")
-    if not os.path.exists(args.veach):
-        sys.exit(f"{args.veach} not found: cargo build --release --bin veach")
+    rows = mitsuba_env.rows_and_binary(args.rows, ROWS, args.veach)
 
     mi, dr = mitsuba_env.load("llvm_ad_rgb", threads=args.threads)
     veach = Veach(args.veach, args)

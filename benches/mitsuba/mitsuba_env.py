@@ -44,3 +44,15 @@ def load(variant="llvm_ad_rgb", threads=None):
     if threads is not None:
         dr.set_thread_count(threads)
     return mi, dr
+
+
+def rows_and_binary(spec, known, veach):
+    """The rows named in `spec` ("a,b") after checking each is in `known`, and that veach's
+    binary exists; exits with a one-line message otherwise. Shared by bench.py and samplers.py."""
+    rows = [r for r in spec.split(",") if r]
+    for r in rows:
+        if r not in known:
+            sys.exit(f"unknown row {r!r} (rows: {', '.join(known)})")
+    if not os.path.exists(veach):
+        sys.exit(f"{veach} not found: cargo build --release --bin veach")
+    return rows

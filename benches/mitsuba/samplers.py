@@ -130,12 +130,7 @@ def main():
     p.add_argument("--out", default=os.path.join(ROOT, "target", "mitsuba-samplers"))
     p.add_argument("--veach", default=os.path.join(ROOT, "target", "release", "veach"))
     args = p.parse_args()
-    rows = [r for r in args.rows.split(",") if r]
-    for r in rows:
-        if r not in ROWS:
-            sys.exit(f"unknown row {r!r} (rows: {', '.join(ROWS)})")
-    if not os.path.exists(args.veach):
-        sys.exit(f"{args.veach} not found: cargo build --release --bin veach")
+    rows = mitsuba_env.rows_and_binary(args.rows, ROWS, args.veach)
     os.makedirs(args.out, exist_ok=True)
     mi, dr = mitsuba_env.load("llvm_ad_rgb", threads=2)
     ward.register(mi, dr)
