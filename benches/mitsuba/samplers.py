@@ -93,9 +93,12 @@ BANDS = 10
 
 
 def digest(path, extra):
+    """A hash of the scene file, `extra` and the Ward plugin (so that a change to either
+    re-renders the cached references)."""
     h = hashlib.sha256(extra.encode())
-    with open(path, "rb") as f:
-        h.update(f.read())
+    for p in (path, os.path.join(HERE, "ward.py")):
+        with open(p, "rb") as f:
+            h.update(f.read())
     return h.hexdigest()[:16]
 
 

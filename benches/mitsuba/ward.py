@@ -18,6 +18,10 @@ horizon. The density of either branch is the mixture
 P_s · p(ĥ)/(4 ωi·ĥ) + (1 − P_s) cos θo/π with p(ĥ) = exp(−tan²θh/α²)/(π α² cos³θh) — what veach
 returns too, so both renderers weight their BSDF samples with the same pdf.
 
+It assumes grey, in-range parameters, which is what `make_scenes.py` writes (it asserts grey
+plates; α ∈ [0.005, 0.2], ρd + ρs = 0.85): P_s is the scalar ρs/(ρs + ρd) where veach uses
+luminances, and veach's clamps (ρd + ρs ≤ 1, α ∈ [10⁻⁴, 1]) are not repeated.
+
 Mitsuba's convention: `si.wi` points to the viewer, `wo` (the argument or the sample) to the
 light, both in the local frame; `eval` returns f · cos θo. The model is one-sided: the scene
 wraps it in `twosided` as it does every other BSDF.

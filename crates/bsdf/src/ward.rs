@@ -40,8 +40,9 @@ const EXP_CUTOFF: f32 = 80.0;
 ///
 /// * Specular: with (r, φ) the polar form of u under Shirley & Chiu's concentric map
 ///   ([`sample_concentric_polar`]: r² and φ/2π are uniform and independent, so they stand for
-///   Walter's (u₀, u₁) with the same density, while cells of the square stay compact — which
-///   keeps low-discrepancy points stratified on the lobe), a half vector ĥ with
+///   Walter's (u₀, u₁) with the same density, while cells of the square stay compact on the
+///   disk instead of becoming the polar form's thin wedges and arcs; the radial step
+///   −ln(1 − r²) below still stretches the outer ring), a half vector ĥ with
 ///   `φh = atan(αy/αx · tan φ)` (in the quadrant of φ; computed as the direction of
 ///   `(αx cos φ, αy sin φ)`), and
 ///   `tan²θh = −ln(1 − r²) / (cos²φh/αx² + sin²φh/αy²)` (1 − r² ∈ (0, 1], so the logarithm is

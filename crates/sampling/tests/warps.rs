@@ -548,9 +548,10 @@ fn cone_cells_stay_compact() {
     }
 }
 
-/// The polar form of the concentric map is the disk map itself: `r · dir` is bitwise
-/// [`sample_concentric_disk`], r ∈ [0, 1], |dir| = 1; and (r², φ/2π) is uniform on the square
-/// (χ² on a 16 × 16 grid), the property every warp that takes it for (u₀, u₁) relies on.
+/// The polar form of the concentric map is Shirley & Chiu's disk point (written out here as the
+/// signed-radius form `r (cos θ, sin θ)` that `sample_concentric_disk` had before it was built
+/// on the polar form), r ∈ [0, 1], |dir| = 1; and (r², φ/2π) is uniform on the square (χ² on a
+/// 16 × 16 grid), the property every warp that takes it for (u₀, u₁) relies on.
 #[test]
 fn concentric_polar_form_is_the_disk_map_with_uniform_r2_and_phi() {
     let mut rng = Pcg32::new(41, 42);
@@ -559,7 +560,21 @@ fn concentric_polar_form_is_the_disk_map_with_uniform_r2_and_phi() {
     for _ in 0..SAMPLES {
         let u = rng.next_2d();
         let (r, dir) = sample_concentric_polar(u);
-        assert_eq!(r * dir, sample_concentric_disk(u), "u = {u}");
+        let o = 2.0 * u - Vec2::ONE;
+        let disk = if o == Vec2::ZERO {
+            Vec2::ZERO
+        } else {
+            use std::f32::consts::{FRAC_PI_2, FRAC_PI_4};
+            let (r0, theta) = if o.x.abs() > o.y.abs() {
+                (o.x, FRAC_PI_4 * (o.y / o.x))
+            } else {
+                (o.y, FRAC_PI_2 - FRAC_PI_4 * (o.x / o.y))
+            };
+            let (s, c) = theta.sin_cos();
+            r0 * Vec2::new(c, s)
+        };
+        assert_eq!(r * dir, disk, "u = {u}");
+        assert_eq!(sample_concentric_disk(u), disk, "u = {u}");
         assert!((0.0..=1.0).contains(&r), "r = {r}");
         assert!(
             (dir.length() - 1.0).abs() < 1e-6,

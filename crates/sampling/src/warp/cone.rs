@@ -62,8 +62,10 @@ impl UniformCone {
     /// √((1 − cos θ)(1 + cos θ)), without cancellation for tiny cones.
     ///
     /// The density is that of the polar form `1 − cos θ = u₀ (1 − cos θmax), φ = 2π u₁`
-    /// (pbrt-v4's `SampleUniformCone`), but a cell of the square lands on a compact patch of
-    /// the cone instead of a thin wedge or arc, so low-discrepancy points stay stratified on it:
+    /// (pbrt-v4's `SampleUniformCone`), but for the narrow cones of lights (tested up to
+    /// θmax = 30°; a cone wider than a hemisphere stretches its rim cells) a cell of the square
+    /// lands on a compact patch of the cone instead of a thin wedge or arc, so low-discrepancy
+    /// points stay stratified on it:
     /// a small light's highlight under a sharp lobe is such a patch. On `assets/veach-mis` at
     /// 64 spp this lowered Sobol's relMSE by 5 % (24 seeds, light BVH and emitter splats) and
     /// by 17 % with uniform light selection and no splats (8 seeds; README, "Where veach-mis's

@@ -10,10 +10,10 @@ pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
     r * dir
 }
 
-/// [`sample_concentric_disk`] in polar form: the radius r ∈ [0, 1) and the unit direction
-/// (cos φ, sin φ) of the same disk point (the direction is +x at the centre).
+/// [`sample_concentric_disk`] in polar form: the radius r ∈ [0, 1] (1 on the edges u₀ = 0 and
+/// u₁ = 0) and the unit direction (cos φ, sin φ) of the same disk point (+x at the centre).
 ///
-/// Because the map is area-preserving onto the disk, r² and φ are uniform on [0, 1) and
+/// Because the map is area-preserving onto the disk, r² and φ are uniform on [0, 1] and
 /// [0, 2π) and independent: the pair (r², φ/2π) has the distribution of a uniform point of the
 /// square, so any warp written in polar form — a radial quantity from u₀, an azimuth 2πu₁ —
 /// keeps its density when it takes r² for u₀ and φ for 2πu₁ instead. What changes is only
