@@ -11,8 +11,9 @@
 //! ```
 //!
 //! `--samplers` runs the sampler axis instead of the strategy tables (`variance/samplers.rs`:
-//! Sobol against independent at 64 spp, 8 seeds, veach-mis and Cornell 1 + 1 and veach-mis
-//! 300 + 300, against Sobol references of other seeds; `samplers.csv`, `samplers-table.md`;
+//! Sobol against independent at 64 spp, 16 seeds (8 with `--quick`), veach-mis and Cornell
+//! 1 + 1 and veach-mis 300 + 300, against Sobol references of other seeds; `samplers.csv`,
+//! `samplers-table.md`;
 //! ~18 min with `--quick` on 2 loaded cores, most of it the six references, which are cached).
 //! The strategy tables below use the independent sampler.
 //!

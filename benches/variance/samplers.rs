@@ -70,7 +70,7 @@ pub fn rows(quick: bool) -> (Vec<Row>, u32) {
     let (mis, cornell, mis300, ref_spp, ref300, seeds) = if quick {
         ((96, 54), (64, 64), (16, 9), 2048, 512, 8)
     } else {
-        ((160, 90), (128, 128), (32, 18), 4096, 1024, 8)
+        ((160, 90), (128, 128), (32, 18), 4096, 1024, 16)
     };
     let row = |id, path, samples, size, ref_spp| Row {
         id,
