@@ -348,7 +348,7 @@ fn parse_options() -> Option<Options> {
             "--path-only" => o.path_only = true,
             "--samplers" => o.samplers_only = true,
             "--lights" => o.lights_only = true,
-            a if a.starts_with("--rows=") => {}
+            a if a.starts_with("--rows=") || a.starts_with("--seeds=") => {}
             "--bench" => {}
             "-h" | "--help" => {
                 println!(
@@ -359,7 +359,10 @@ fn parse_options() -> Option<Options> {
                      --path-only    only the path-traced Cornell box rows\n\
                      --samplers     the sampler axis instead (sobol vs independent at 64 spp)\n\
                      --lights       the light-selection / optimal-MIS axis instead\n\
-                     --rows=A,B     with --lights: only these rows (parking-lot, parking-lot 256\n\
+                     --seeds=N      with --samplers: N seeds per sampler (default 16, 8 quick)\n\
+                     --rows=A,B     with --samplers: only these rows (veach-mis 1+1,\n\
+                                    cornell-box 1+1, veach-mis 300+300);\n\
+                                    with --lights: only these rows (parking-lot, parking-lot 256\n\
                                     spp, veach-mis-tess, veach-mis-tess 256 spp, veach-mis,\n\
                                     veach-mis 1+1, veach-mis-tess 1+1, parking-lot 1+1,\n\
                                     veach-mis optimal, veach-mis-tess optimal,\n\

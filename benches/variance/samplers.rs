@@ -5,6 +5,7 @@
 //! ```text
 //! cargo bench --bench variance -- --samplers            # this section (full sizes)
 //! cargo bench --bench variance -- --samplers --quick    # this section, small
+//! cargo bench --bench variance -- --samplers --seeds=32 "--rows=veach-mis 300+300"
 //! ```
 //!
 //! ## What is measured
@@ -192,7 +193,24 @@ pub struct RowResult {
 
 /// Runs the sampler axis.
 pub fn run(quick: bool, cache: &Cache) -> Result<Vec<RowResult>> {
-    let (rows, seeds) = rows(quick);
+    let (mut rows, mut seeds) = rows(quick);
+    // `--seeds=N` overrides the seed count, `--rows=A,B` keeps only those rows (by id).
+    for arg in std::env::args() {
+        if let Some(n) = arg.strip_prefix("--seeds=") {
+            seeds = n
+                .parse::<u32>()
+                .ok()
+                .filter(|&n| n >= 2)
+                .ok_or_else(|| format!("--seeds={n}: expected a whole number of at least 2"))?;
+        } else if let Some(list) = arg.strip_prefix("--rows=") {
+            let wanted: Vec<&str> = list.split(',').map(str::trim).collect();
+            if let Some(bad) = wanted.iter().find(|w| !rows.iter().any(|r| r.id == **w)) {
+                let ids: Vec<&str> = rows.iter().map(|r| r.id).collect();
+                return Err(format!("--rows: no row '{bad}' (rows: {})", ids.join(", ")).into());
+            }
+            rows.retain(|r| wanted.contains(&r.id));
+        }
+    }
     let mut out = Vec::new();
     for row in rows {
         println!(
