@@ -21,12 +21,13 @@ Each renderer: 1 light + 1 BSDF sample, the power heuristic (Mitsuba `direct`'s)
 default light selection, the light BVH; plus `--light-sampler uniform`, Mitsuba's uniform
 choice among the emitters; plus uniform with `--emitter-splats off`, which leaves the lamps seen
 directly to the camera rays alone, as Mitsuba's `direct` does); Mitsuba with `independent`,
-`ldsampler` and `multijitter` (on the Ward row also `ldsampler` with the plugin's polar warp). relMSE
-(compare.py's: mean over pixels and channels of (x − r)²/(r² + 0.01)) against the renderer's own
-converged reference: veach at `--ref-spp` with Sobol (seed 1000), Mitsuba at `--mitsuba-ref-spp`
-with `independent` in passes of 256 spp (seeds 1000 + k) — neither is a prefix of a render
-measured. The references also pass the twin check (image mean within 1 %, 16 × 16 blocks
-within 3 %), so both renderers integrate the same image.
+`ldsampler` and `multijitter` (on the Ward row also `ldsampler` with the plugin's polar warp).
+relMSE (compare.py's: mean over pixels and channels of (x − r)²/(r² + 0.01)) against the
+renderer's own converged reference: veach at `--ref-spp` with Sobol (seed 1000), Mitsuba at
+`--mitsuba-ref-spp` with `independent` in passes of 256 spp (seeds 1000 + k; `bench.py`'s
+`mitsuba_ref`, whose two halves give the reference's own error, printed) — neither is a prefix
+of a render measured. The references also pass the twin check (image mean within 1 %,
+16 × 16 blocks within 3 %), so both renderers integrate the same image.
 
 Printed per row: median relMSE over the seeds of each configuration, the ratio of each
 low-discrepancy sampler to its renderer's independent (medians), and the same ratio per
@@ -36,7 +37,6 @@ band's relMSE), so the two renderers' gains can be compared plate by plate. Writ
 """
 
 import argparse
-import hashlib
 import json
 import os
 import statistics
@@ -47,6 +47,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench  # noqa: E402
 import compare  # noqa: E402
 import mitsuba_env  # noqa: E402
 import ward  # noqa: E402
@@ -90,16 +91,6 @@ RATIOS = [
     ("Mitsuba ldsampler, polar Ward warp", "Mitsuba independent"),
 ]
 BANDS = 10
-
-
-def digest(path, extra):
-    """A hash of the scene file, `extra` and the Ward plugin (so that a change to either
-    re-renders the cached references)."""
-    h = hashlib.sha256(extra.encode())
-    for p in (path, os.path.join(HERE, "ward.py")):
-        with open(p, "rb") as f:
-            h.update(f.read())
-    return h.hexdigest()[:16]
 
 
 def veach_render(args, toml, spp, seed, out, extra):
@@ -146,21 +137,24 @@ def main():
     for key in rows:
         what, toml, xml = ROWS[key]
         # References.
-        vref_p = os.path.join(args.out, f"ref-veach-{key}-{size}-{args.ref_spp}-"
-                                        f"{digest(toml, f'{size} {args.ref_spp} sobol 1000')}.exr")
+        vkey = bench.digest(toml, extra=f"{size} {args.ref_spp} sobol 1000")
+        vref_p = os.path.join(args.out, f"ref-veach-{key}-{size}-{args.ref_spp}-{vkey}.exr")
         if not os.path.exists(vref_p):
             print(f"[{key}] veach reference, {args.ref_spp} spp ...", flush=True)
             veach_render(args, toml, args.ref_spp, 1000, vref_p, ["--sampler", "sobol"])
-        mref_p = os.path.join(args.out, f"ref-mitsuba-{key}-{size}-{args.mitsuba_ref_spp}-"
-                                        f"{digest(xml, f'{size} {args.mitsuba_ref_spp} indep')}.exr")
-        if not os.path.exists(mref_p):
+        # The plugin is part of the Mitsuba scene: a change to it re-renders the reference.
+        mkey = bench.digest(xml, os.path.join(HERE, "ward.py"),
+                            extra=f"{size} {args.mitsuba_ref_spp} independent halves")
+        mref_p = os.path.join(args.out,
+                              f"ref-mitsuba-{key}-{size}-{args.mitsuba_ref_spp}-{mkey}.exr")
+        if not os.path.exists(mref_p + ".half2.exr"):
             print(f"[{key}] Mitsuba reference, {args.mitsuba_ref_spp} spp ...", flush=True)
-            s = mi.load_file(xml, spp=256, width=args.width, height=args.height,
-                             sampler="independent")
-            n = max(1, args.mitsuba_ref_spp // 256)
-            acc = sum(np.array(mi.render(s, seed=1000 + k), dtype=np.float64) for k in range(n))
-            mi.Bitmap((acc / n).astype(np.float32)).write(mref_p)
-        vref, mref = compare.read_exr(vref_p), compare.read_exr(mref_p)
+            bench.mitsuba_ref(mi, xml, args, args.mitsuba_ref_spp, mref_p)
+        vref = compare.read_exr(vref_p)
+        halves = [compare.read_exr(mref_p + s) for s in (".half1.exr", ".half2.exr")]
+        mref = 0.5 * (halves[0] + halves[1])
+        print(f"[{key}] Mitsuba reference's own relMSE (from its halves): "
+              f"{bench.ref_noise(*halves):.2e}", flush=True)
         twin = compare.compare(vref, mref)
         print(f"[{key}] twin check (veach {args.ref_spp} spp vs Mitsuba "
               f"{args.mitsuba_ref_spp} spp):\n"
