@@ -492,15 +492,15 @@ fn negative_alias_harness_rejects_naive_pmf() {
 fn worst_cell_elongation(warp: impl Fn(Vec2) -> Vec3, total: f64) -> f64 {
     const N: usize = 16;
     const PER_EDGE: usize = 8;
+    // The cell's side, and how far inside it the boundary points are (so that none is 1).
+    let (d, e) = (1.0 / N as f32, 1e-6);
     let mut worst = 0.0f64;
     for i in 0..N {
         for j in 0..N {
+            let (x0, y0) = (i as f32 * d, j as f32 * d);
             let mut boundary = Vec::new();
             for k in 0..PER_EDGE {
                 let t = k as f32 / PER_EDGE as f32;
-                let (x0, y0, d) = (i as f32 / N as f32, j as f32 / N as f32, 1.0 / N as f32);
-                // Just inside the cell, so that no edge point is 1.
-                let e = 1e-6;
                 for (x, y) in [
                     (x0 + t * d, y0 + e),
                     (x0 + d - e, y0 + t * d),

@@ -68,8 +68,8 @@ impl UniformCone {
     /// points stay stratified on it:
     /// a small light's highlight under a sharp lobe is such a patch. On `assets/veach-mis` at
     /// 64 spp this lowered Sobol's relMSE by 5 % (24 seeds, light BVH and emitter splats) and
-    /// by 17 % with uniform light selection and no splats (8 seeds; README, "Where veach-mis's
-    /// remaining error is").
+    /// by 17 % with uniform light selection and no splats (8 seeds; README, "Low-distortion
+    /// warps, and the same plates in Mitsuba").
     #[inline]
     pub fn sample(&self, u: Vec2) -> Vec3 {
         let (r, dir) = sample_concentric_polar(u);
