@@ -1,9 +1,11 @@
 //! Owen-scrambled Sobol points, padded per use (Burley 2020, "Practical Hash-based Owen
 //! Scrambling", JCGT 9(4); the scheme of pbrt-v4's `PaddedSobolSampler` with Burley's
-//! index shuffle in place of pbrt's spp-sized permutation).
+//! index shuffle in place of pbrt's spp-sized permutation), except for the camera and the
+//! first shading point's single draws, which are one 8-D Sobol point (below).
 //!
 //! ## The point set of one use
-//! Every use of [`crate::dims`] (but a selection, below) draws from the first two Sobol
+//! Every use of [`crate::dims`] (but a selection, and the single draws of the first shading
+//! point, below) draws from the first two Sobol
 //! dimensions, which form a (0, 2)-sequence in base 2: every block of 2ᵐ consecutive points starting at a multiple of 2ᵐ
 //! is a (0, m, 2)-net — each of the 2ᵐ elementary intervals `[a/2ⁱ, (a+1)/2ⁱ) × [b/2ʲ,
 //! (b+1)/2ʲ)` with `i + j = m` holds exactly one point. In pixel sample `s`, the `j`-th of the
@@ -70,56 +72,103 @@
 //! whose first two entries are pairwise linearly independent in GF(2)² with a leading 1 each —
 //! `(1,0)` and `(1,1)` are the only two such vectors.
 //!
+//! ## The camera and the first shading point: one 8-D point
+//! A pixel's value depends on the camera jitter *and* on the technique points together: where
+//! the reflection of a small lamp in a near-mirror plate falls inside the pixel moves with the
+//! jitter, so which BSDF directions (and which points on the lamp) reach it depends on where the
+//! camera ray went. Padding pairs the jitter and the technique points at random, and that
+//! interaction term then converges only as 1/N. So the *single* draws (`count` 1) of the camera
+//! and of the first shading point — what the default 1 + 1 estimator, the one-sample model's
+//! techniques and a path's first bounce draw — are not padded: they are coordinates of one
+//! Owen-scrambled Sobol point, the camera's shuffled number `n' = owen(s, seeds(CAMERA).shuffle)`,
+//! each coordinate with its own use's scramble seed ([`first_vertex_sobol_dimensions`]):
+//!
+//! | use | Sobol dimensions |
+//! |---|---|
+//! | camera jitter | 0, 1 |
+//! | point on the light, light selection | 2, 3; 5 |
+//! | BSDF direction, lobe choice | 4, 6; 7 |
+//!
+//! The direction numbers are Joe & Kuo's ([`SOBOL_DIRECTIONS`]). Every aligned block of 2ᵐ
+//! points is then a (t, m, 8)-net with t ≤ 4 for m ≤ 8; the camera with the point on the light
+//! (dimensions 0 – 3) and with the BSDF direction (0, 1, 4, 6) are (t, m, 4)-nets with t ≤ 3,
+//! each technique's point a (t, m, 2)-net with t ≤ 2 (where padding keeps t = 0), and each
+//! selection with its point a (t, m, 3)-net with t ≤ 3 (padding: 1), all for m ≤ 10 (exactly,
+//! in `tests/sobol.rs`). The assignment was measured, not derived: on `assets/veach-mis` (1 + 1,
+//! balance, 64 spp, 16 seeds), relMSE of Sobol over independent fell from 0.46 to 0.30 at
+//! 160 × 90 and from 0.34 to 0.29 at 320 × 180; the BSDF on dimensions 2, 3 (lobe 4) and the light
+//! padded gave 0.36 at 160 × 90, the light on 2, 3 (selection 4) alone 0.46, and the light on
+//! dimensions 4, 6, 7 with the BSDF on 2, 3, 5 0.52 — the point on the light needs a good 3-D
+//! projection with its selection more than the BSDF does. Draws of `count` > 1 (the lecture's
+//! 300 + 300), where one jitter serves many technique points, and the uses of later path
+//! vertices stay padded.
+//!
 //! ## Across other uses
-//! Two different uses that are not a selection and its point (the camera jitter and the point
-//! on the light, the light point and the BSDF direction, the technique choice, Russian roulette,
-//! the uses of another path vertex) are *not* jointly stratified: their points are paired by
-//! independent index shuffles, so their 2-D projection is a Latin hypercube (each of the 2ᵐ rows
-//! and columns holds one point, since both 1-D projections are stratified) randomly paired, not
-//! a net.
+//! Two different uses that are not a selection and its point and not both single draws of the
+//! camera and the first shading point (the point on the light and the BSDF direction for
+//! `count` > 1, the technique choice, Russian roulette, the uses of another path vertex) are
+//! *not* jointly stratified: their points are paired by independent index shuffles, so their
+//! 2-D projection is a Latin hypercube (each of the 2ᵐ rows and columns holds one point, since
+//! both 1-D projections are stratified) randomly paired, not a net.
 
 use crate::owen::{fixed_to_f32, laine_karras_permutation};
 use crate::rng::mix64;
 use crate::sampler::{Draw, PixelSampler, SampleKey, Sampler, dims};
 use glam::Vec2;
 
-/// The direction numbers of Sobol dimension 1 (primitive polynomial `x + 1`, `m₁ = 1`), as 32-bit
-/// fixed point: `v₁ = 1/2`, `vₖ = vₖ₋₁ ⊕ (vₖ₋₁ / 2)`. Column `k` of the generator matrix; the
-/// matrix is Pascal's triangle mod 2. (Dimension 0 is the identity: van der Corput.)
-const fn direction_numbers_1() -> [u32; 32] {
+/// The direction numbers `v₁ … v₃₂` of a Sobol dimension as 32-bit fixed point (`vₖ = mₖ / 2ᵏ`),
+/// from its primitive polynomial `xˢ + a₁xˢ⁻¹ + … + aₛ₋₁x + 1` (`a` holds a₁ … aₛ₋₁, a₁ the most
+/// significant of its `s − 1` bits) and its initial `m₁ … mₛ` (Joe & Kuo 2008, "Constructing
+/// Sobol sequences with better two-dimensional projections", file `new-joe-kuo-6.21201`), by
+/// Bratley & Fox's recurrence (1988) `vₖ = a₁vₖ₋₁ ⊕ … ⊕ aₛ₋₁vₖ₋ₛ₊₁ ⊕ vₖ₋ₛ ⊕ (vₖ₋ₛ / 2ˢ)`.
+/// Degree 0 is dimension 0, the identity (van der Corput): `vₖ = 2⁻ᵏ`.
+const fn joe_kuo_directions(s: usize, a: u32, m: &[u32]) -> [u32; 32] {
     let mut v = [0u32; 32];
-    v[0] = 1 << 31;
-    let mut k = 1;
+    if s == 0 {
+        let mut k = 0;
+        while k < 32 {
+            v[k] = 1 << (31 - k);
+            k += 1;
+        }
+        return v;
+    }
+    let mut k = 0;
+    while k < s {
+        v[k] = m[k] << (31 - k);
+        k += 1;
+    }
     while k < 32 {
-        v[k] = v[k - 1] ^ (v[k - 1] >> 1);
+        let mut x = v[k - s] ^ (v[k - s] >> s);
+        let mut i = 1;
+        while i < s {
+            if (a >> (s - 1 - i)) & 1 == 1 {
+                x ^= v[k - i];
+            }
+            i += 1;
+        }
+        v[k] = x;
         k += 1;
     }
     v
 }
 
-/// The direction numbers of Sobol dimension 2 (primitive polynomial `x² + x + 1`, initial
-/// `m₁ = 1, m₂ = 3` as in Joe & Kuo 2008, "Constructing Sobol sequences with better
-/// two-dimensional projections"), as 32-bit fixed point: `v₁ = 1/2`, `v₂ = 3/4`,
-/// `vₖ = vₖ₋₁ ⊕ vₖ₋₂ ⊕ (vₖ₋₂ / 4)` (Bratley & Fox 1988's recurrence for a degree-2 polynomial with
-/// middle coefficient 1), so `mₖ = 1, 3, 3, 9, 29, 23, …`.
-const fn direction_numbers_2() -> [u32; 32] {
-    let mut v = [0u32; 32];
-    v[0] = 1 << 31;
-    v[1] = 3 << 30;
-    let mut k = 2;
-    while k < 32 {
-        v[k] = v[k - 1] ^ v[k - 2] ^ (v[k - 2] >> 2);
-        k += 1;
-    }
-    v
-}
+/// How many Sobol dimensions the sampler has: 0 … 7.
+pub const SOBOL_DIMENSIONS: usize = 8;
 
-/// The direction numbers of Sobol dimension 1 (primitive polynomial `x + 1`), as 32-bit fixed
-/// point: `v₁ = 1/2`, `vₖ = vₖ₋₁ ⊕ (vₖ₋₁ / 2)` (the columns of Pascal's triangle mod 2).
-pub const SOBOL_1_DIRECTIONS: [u32; 32] = direction_numbers_1();
-
-/// The direction numbers of Sobol dimension 2 (primitive polynomial `x² + x + 1`, `m = 1, 3, …`).
-pub const SOBOL_2_DIRECTIONS: [u32; 32] = direction_numbers_2();
+/// The direction numbers of Sobol dimensions 0 … 7 (Joe & Kuo's `d` = 1 … 8): dimension 0 the
+/// identity; 1: `x + 1`, m = 1 (Pascal's triangle mod 2); 2: `x² + x + 1`, m = 1, 3; 3: `x³ + x + 1`,
+/// m = 1, 3, 1; 4: `x³ + x² + 1`, m = 1, 1, 1; 5: `x⁴ + x + 1`, m = 1, 1, 3, 3; 6: `x⁴ + x³ + 1`,
+/// m = 1, 3, 5, 13; 7: `x⁵ + x² + 1`, m = 1, 1, 5, 5, 17.
+pub const SOBOL_DIRECTIONS: [[u32; 32]; SOBOL_DIMENSIONS] = [
+    joe_kuo_directions(0, 0, &[]),
+    joe_kuo_directions(1, 0, &[1]),
+    joe_kuo_directions(2, 1, &[1, 3]),
+    joe_kuo_directions(3, 1, &[1, 3, 1]),
+    joe_kuo_directions(3, 2, &[1, 1, 1]),
+    joe_kuo_directions(4, 1, &[1, 1, 3, 3]),
+    joe_kuo_directions(4, 4, &[1, 3, 5, 13]),
+    joe_kuo_directions(5, 2, &[1, 1, 5, 5, 17]),
+];
 
 /// Byte-wise tables of a Sobol dimension in the bit-reversed domain: entry `[b][v]` is the XOR of
 /// `reverse(directions[8b + t])` over the set bits `t` of byte value `v`, so a point is four
@@ -146,8 +195,16 @@ const fn reversed_byte_tables(v: [u32; 32]) -> [[u32; 256]; 4] {
     t
 }
 
-static SOBOL_1_REVERSED: [[u32; 256]; 4] = reversed_byte_tables(SOBOL_1_DIRECTIONS);
-static SOBOL_2_REVERSED: [[u32; 256]; 4] = reversed_byte_tables(SOBOL_2_DIRECTIONS);
+/// [`reversed_byte_tables`] of every dimension but 0 (whose reversed value is the index itself).
+static SOBOL_REVERSED: [[[u32; 256]; 4]; SOBOL_DIMENSIONS - 1] = {
+    let mut t = [[[0u32; 256]; 4]; SOBOL_DIMENSIONS - 1];
+    let mut d = 1;
+    while d < SOBOL_DIMENSIONS {
+        t[d - 1] = reversed_byte_tables(SOBOL_DIRECTIONS[d]);
+        d += 1;
+    }
+    t
+};
 
 /// A Sobol dimension of point `index` from its byte tables, bit-reversed (digit d₁ in the lowest
 /// bit).
@@ -159,33 +216,47 @@ fn sobol_reversed(t: &[[u32; 256]; 4], index: u32) -> u32 {
         ^ t[3][(index >> 24) as usize]
 }
 
+/// Sobol dimension `d` of point `index`, bit-reversed (digit d₁ in the lowest bit).
+#[inline]
+fn sobol_dimension_reversed(d: usize, index: u32) -> u32 {
+    if d == 0 {
+        index
+    } else {
+        sobol_reversed(&SOBOL_REVERSED[d - 1], index)
+    }
+}
+
 /// Sobol dimension 1 of point `index`, bit-reversed (digit d₁ in the lowest bit).
 #[inline]
 fn sobol_1_reversed(index: u32) -> u32 {
-    sobol_reversed(&SOBOL_1_REVERSED, index)
+    sobol_reversed(&SOBOL_REVERSED[0], index)
+}
+
+/// The unscrambled Sobol point `index` in dimension `d < SOBOL_DIMENSIONS`, as 32-bit fixed
+/// point: `⊕ₖ indexₖ · vₖ₊₁` over the set bits of `index` (bit 0 first), with `v` =
+/// [`SOBOL_DIRECTIONS`]`[d]`.
+#[inline]
+pub fn sobol_dimension(d: usize, index: u32) -> u32 {
+    sobol_dimension_reversed(d, index).reverse_bits()
 }
 
 /// The unscrambled Sobol point `index` in dimensions 0 and 1, as 32-bit fixed point: dimension 0
 /// is the van der Corput radical inverse `reverse(index)`, dimension 1 is `⊕ₖ indexₖ · vₖ₊₁`
-/// over the set bits of `index` (bit 0 first), with `v` = [`SOBOL_1_DIRECTIONS`].
+/// over the set bits of `index` (bit 0 first), with `v` = [`SOBOL_DIRECTIONS`]`[1]`.
 #[inline]
 pub fn sobol_2d(index: u32) -> [u32; 2] {
     [index.reverse_bits(), sobol_1_reversed(index).reverse_bits()]
 }
 
 /// The unscrambled Sobol point `index` in dimensions 0, 1 and 2 (32-bit fixed point): the first
-/// [`sobol_2d`], the third `⊕ₖ indexₖ · vₖ₊₁` with `v` = [`SOBOL_2_DIRECTIONS`]. Every aligned
+/// [`sobol_2d`], the third [`sobol_dimension`]`(2, index)`. Every aligned
 /// block of 2ᵐ points is a (1, m, 3)-net (every elementary box of volume 2¹⁻ᵐ holds exactly two
 /// points), and its projection on dimensions 0 and 2 or 1 and 2 a (1, m, 2)-net; dimensions 0
 /// and 1 stay a (0, m, 2)-net.
 #[inline]
 pub fn sobol_3d(index: u32) -> [u32; 3] {
     let [x, y] = sobol_2d(index);
-    [
-        x,
-        y,
-        sobol_reversed(&SOBOL_2_REVERSED, index).reverse_bits(),
-    ]
+    [x, y, sobol_dimension(2, index)]
 }
 
 /// The three scramble seeds of one use in one pixel: the index shuffle and the two coordinates'
@@ -287,10 +358,36 @@ fn owen_sobol_selection_reversed(reversed_index: u32, shuffle: u32, z_seed: u32)
 /// Owen-scrambled with `z_seed`.
 #[inline]
 fn selection_of_shuffled(shuffled: u32, z_seed: u32) -> u32 {
-    laine_karras_permutation(sobol_reversed(&SOBOL_2_REVERSED, shuffled), z_seed).reverse_bits()
+    owen_sobol_coordinate(shuffled, 2, z_seed)
 }
 
-/// Owen-scrambled Sobol points, padded per use (see the module documentation): the sampler of one
+/// Coordinate `d` (a Sobol dimension, `d < SOBOL_DIMENSIONS`) of the shuffled point number
+/// `shuffled`, Owen-scrambled with `seed` (32-bit fixed point): `owen(sobol_d(n'), seed)`.
+#[inline]
+pub fn owen_sobol_coordinate(shuffled: u32, d: usize, seed: u32) -> u32 {
+    laine_karras_permutation(sobol_dimension_reversed(d, shuffled), seed).reverse_bits()
+}
+
+/// The Sobol dimensions that the single draws of the camera and of the first shading point
+/// take from the camera's shuffled point number (see "The camera and the first shading point"
+/// in the module documentation), or `None` for a use that is padded: `[x, y]` of a 2-D use,
+/// `[z, z]` of a selection.
+#[inline]
+pub const fn first_vertex_sobol_dimensions(dimension: u32) -> Option<[usize; 2]> {
+    let mut k = 0;
+    while k < FIRST_USES.len() {
+        if FIRST_USES[k] == dimension {
+            return Some(FIRST_SOBOL[k]);
+        }
+        k += 1;
+    }
+    None
+}
+
+/// The Sobol dimensions of [`FIRST_USES`], in its order (see [`first_vertex_sobol_dimensions`]).
+const FIRST_SOBOL: [[usize; 2]; 5] = [[0, 1], [5, 5], [2, 3], [7, 7], [4, 6]];
+
+/// Owen-scrambled Sobol points (see the module documentation): the sampler of one
 /// pixel sample, for any number of samples per pixel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SobolSampler {
@@ -330,19 +427,23 @@ struct FirstVertex {
 }
 
 impl FirstVertex {
-    /// The draws of the point numbered `sample_index` (bit-reversed: `reversed`), from the
-    /// seeds of [`FIRST_USES`] (epoch 0) in its pixel.
+    /// The draws of pixel sample `sample_index` (bit-reversed: `reversed`), from the seeds of
+    /// [`FIRST_USES`] (epoch 0) in its pixel: every coordinate is
+    /// [`owen_sobol_coordinate`]`(n', d, seed)` of the camera's shuffled number
+    /// `n' = owen(sample_index, camera.shuffle)`, with `d` from
+    /// [`first_vertex_sobol_dimensions`] and the use's own coordinate seed.
     #[inline]
     fn new(seeds: &[UseSeeds; 5], reversed: u32) -> Self {
         let [camera, light_select, light, bsdf_lobe, bsdf] = *seeds;
-        let light_n = laine_karras_permutation(reversed, light.shuffle).reverse_bits();
-        let bsdf_n = laine_karras_permutation(reversed, bsdf.shuffle).reverse_bits();
+        let n = laine_karras_permutation(reversed, camera.shuffle).reverse_bits();
+        let c =
+            |k: usize, axis: usize, seed: u32| owen_sobol_coordinate(n, FIRST_SOBOL[k][axis], seed);
         FirstVertex {
-            camera: owen_sobol_2d_reversed(reversed, &camera),
-            light_select: selection_of_shuffled(light_n, light_select.x),
-            light_point: shuffled_2d(light_n, &light),
-            bsdf_lobe: selection_of_shuffled(bsdf_n, bsdf_lobe.x),
-            bsdf_direction: shuffled_2d(bsdf_n, &bsdf),
+            camera: shuffled_2d(n, &camera),
+            light_select: c(1, 0, light_select.x),
+            light_point: [c(2, 0, light.x), c(2, 1, light.y)],
+            bsdf_lobe: c(3, 0, bsdf_lobe.x),
+            bsdf_direction: [c(4, 0, bsdf.x), c(4, 1, bsdf.y)],
         }
     }
 }
@@ -413,10 +514,17 @@ impl Sampler for SobolSampler {
     #[inline]
     fn sample_1d(&mut self, draw: Draw) -> f32 {
         if draw.count == 1 && draw.index == 0 {
-            match draw.dimension {
-                dims::LIGHT_SELECT => return fixed_to_f32(self.first.light_select),
-                dims::BSDF_LOBE => return fixed_to_f32(self.first.bsdf_lobe),
-                _ => {}
+            let first = match draw.dimension {
+                dims::LIGHT_SELECT => Some(self.first.light_select),
+                dims::BSDF_LOBE => Some(self.first.bsdf_lobe),
+                // A 1-D draw of a 2-D use is its first coordinate, as everywhere.
+                dims::CAMERA => Some(self.first.camera[0]),
+                dims::LIGHT_POINT => Some(self.first.light_point[0]),
+                dims::BSDF_DIRECTION => Some(self.first.bsdf_direction[0]),
+                _ => None,
+            };
+            if let Some(v) = first {
+                return fixed_to_f32(v);
             }
         }
         let (reversed, epoch) = self.point(draw);
@@ -475,6 +583,7 @@ impl PixelSampler for SobolSampler {
 mod tests {
     use super::*;
     use crate::dims;
+    use crate::owen::owen_scramble;
 
     /// The first points of Sobol dimension 1 (index order, not Gray-code order): v₁ = .1,
     /// v₂ = .11, v₃ = .101 in binary, so points 0…7 are 0, 1/2, 3/4, 1/4, 5/8, 1/8, 3/8, 7/8.
@@ -487,8 +596,8 @@ mod tests {
             assert_eq!(x, (i as u32).reverse_bits());
         }
         // m₄ = 15, m₅ = 17 (x + 1: mₖ = 2mₖ₋₁ ⊕ mₖ₋₁).
-        assert_eq!(SOBOL_1_DIRECTIONS[3], 15 << 28);
-        assert_eq!(SOBOL_1_DIRECTIONS[4], 17 << 27);
+        assert_eq!(SOBOL_DIRECTIONS[1][3], 15 << 28);
+        assert_eq!(SOBOL_DIRECTIONS[1][4], 17 << 27);
     }
 
     /// The byte tables agree with the definition: XOR of the direction numbers of the set bits.
@@ -498,7 +607,7 @@ mod tests {
         for _ in 0..10_000 {
             let i = rng.next_u32();
             let mut y = 0u32;
-            for (k, v) in SOBOL_1_DIRECTIONS.iter().enumerate() {
+            for (k, v) in SOBOL_DIRECTIONS[1].iter().enumerate() {
                 if i & (1 << k) != 0 {
                     y ^= v;
                 }
@@ -530,7 +639,46 @@ mod tests {
         }
     }
 
-    /// The sampler is `owen_sobol_2d(n, UseSeeds::derive(…))` with `n = s · count + j`, on the
+    /// The documented point of draw `j` of `count` of the 2-D use `d` in pixel sample `s` of
+    /// the pixel hashed `h`: a single draw of a first-vertex use is
+    /// `owen_sobol_coordinate(owen(s, camera.shuffle), first_vertex_sobol_dimensions(d), own
+    /// seeds)`; every other draw `owen_sobol_2d(s · count + j, own seeds)`, padded.
+    fn documented_2d(h: u64, d: u32, s: u32, j: u32, count: u32) -> Vec2 {
+        let n = s as u64 * count as u64 + j as u64;
+        let own = UseSeeds::derive(h, d, (n >> 32) as u32);
+        let [x, y] = match first_vertex_sobol_dimensions(d) {
+            Some([dx, dy]) if count == 1 => {
+                let shuffled = owen_scramble(s, UseSeeds::derive(h, dims::CAMERA, 0).shuffle);
+                [
+                    owen_sobol_coordinate(shuffled, dx, own.x),
+                    owen_sobol_coordinate(shuffled, dy, own.y),
+                ]
+            }
+            _ => owen_sobol_2d(n as u32, &own),
+        };
+        Vec2::new(fixed_to_f32(x), fixed_to_f32(y))
+    }
+
+    /// The documented value of draw `j` of `count` of the selection `sel`: a single draw at the
+    /// first vertex as in [`documented_2d`], every other draw `owen_sobol_selection` with the
+    /// selected use's seeds and its own coordinate seed.
+    fn documented_selection(h: u64, sel: u32, s: u32, j: u32, count: u32) -> f32 {
+        let n = s as u64 * count as u64 + j as u64;
+        let own = UseSeeds::derive(h, sel, (n >> 32) as u32);
+        let z = match first_vertex_sobol_dimensions(sel) {
+            Some([dz, _]) if count == 1 => {
+                let shuffled = owen_scramble(s, UseSeeds::derive(h, dims::CAMERA, 0).shuffle);
+                owen_sobol_coordinate(shuffled, dz, own.x)
+            }
+            _ => {
+                let point = UseSeeds::derive(h, sel + 1, (n >> 32) as u32);
+                owen_sobol_selection(n as u32, &point, own.x)
+            }
+        };
+        fixed_to_f32(z)
+    }
+
+    /// The sampler is the documented function of (key, draw), with `n = s · count + j`, on the
     /// single-draw fast path, the general path, and past 2³² points (the next epoch's seeds).
     #[test]
     fn sampler_is_the_documented_function_of_key_and_draw() {
@@ -542,25 +690,30 @@ mod tests {
             (u32::MAX, 299, 300),
         ] {
             let n = s as u64 * count as u64 + j as u64;
-            let seeds = UseSeeds::derive(h, dims::LIGHT_POINT, (n >> 32) as u32);
-            let [x, y] = owen_sobol_2d(n as u32, &seeds);
             let mut smp = SobolSampler::new(11, 4242, s);
             let p = smp.sample_2d(Draw::new(dims::LIGHT_POINT, j, count));
             assert_eq!(
                 p,
-                Vec2::new(fixed_to_f32(x), fixed_to_f32(y)),
+                documented_2d(h, dims::LIGHT_POINT, s, j, count),
                 "s={s} j={j}"
             );
             assert_eq!(smp.sample_1d(Draw::new(dims::LIGHT_POINT, j, count)), p.x);
-            assert_eq!(owen_sobol_1d(n as u32, &seeds), x);
-            // The light selection: dimension 2 of the light point's shuffled number, with the
-            // selection's own coordinate scramble.
-            let own = UseSeeds::derive(h, dims::LIGHT_SELECT, (n >> 32) as u32);
-            let z = owen_sobol_selection(n as u32, &seeds, own.x);
+            if count > 1 {
+                let seeds = UseSeeds::derive(h, dims::LIGHT_POINT, (n >> 32) as u32);
+                assert_eq!(fixed_to_f32(owen_sobol_1d(n as u32, &seeds)), p.x);
+            }
             assert_eq!(
                 smp.sample_1d(Draw::new(dims::LIGHT_SELECT, j, count)),
-                fixed_to_f32(z),
+                documented_selection(h, dims::LIGHT_SELECT, s, j, count),
                 "selection s={s} j={j}"
+            );
+            // A use that is padded at count 1 too (the second vertex's point on the light).
+            let deep = dims::LIGHT_POINT + dims::PER_VERTEX;
+            let seeds = UseSeeds::derive(h, deep, (n >> 32) as u32);
+            let [x, y] = owen_sobol_2d(n as u32, &seeds);
+            assert_eq!(
+                smp.sample_2d(Draw::new(deep, j, count)),
+                Vec2::new(fixed_to_f32(x), fixed_to_f32(y))
             );
         }
         // Past 2³² points the scramble changes: the same low 32 bits, another epoch.
@@ -574,7 +727,7 @@ mod tests {
     /// v₃ = .011 and point 3 is v₁ ⊕ v₂ = .01.
     #[test]
     fn sobol_dimension_2_first_points() {
-        let m: Vec<u32> = (0..6).map(|k| SOBOL_2_DIRECTIONS[k] >> (31 - k)).collect();
+        let m: Vec<u32> = (0..6).map(|k| SOBOL_DIRECTIONS[2][k] >> (31 - k)).collect();
         assert_eq!(m, [1, 3, 3, 9, 29, 23]);
         let z = |i: u32| sobol_3d(i)[2] as f64 / 4_294_967_296.0;
         assert_eq!(
@@ -700,54 +853,83 @@ mod tests {
     }
 
     /// The five single draws that [`FirstVertex`] computes up front are, each, the documented
-    /// function of key and draw: the camera and both technique points `owen_sobol_2d(s, seeds
-    /// of their dimension)`, both selections `owen_sobol_selection` with the selected use's
-    /// seeds. Draws of the same uses that are not single draws (`count` > 1, or the second
-    /// vertex) do not come from the cache.
+    /// function of key and draw ([`documented_2d`], [`documented_selection`]), and so is a
+    /// 1-D draw of each 2-D use (its first coordinate). Draws of the same uses that are not
+    /// single draws (`count` > 1, or the second vertex) do not come from the cache.
     #[test]
     fn first_vertex_cache_is_the_documented_function() {
         for (seed, pixel, s) in SAMPLE_KEYS {
             let h = pixel_hash(seed, pixel);
-            let point = |n: u32, d: u32| {
-                let [x, y] = owen_sobol_2d(n, &UseSeeds::derive(h, d, 0));
-                Vec2::new(fixed_to_f32(x), fixed_to_f32(y))
-            };
-            let selection = |n: u32, d: u32| {
-                let z = UseSeeds::derive(h, d, 0).x;
-                fixed_to_f32(owen_sobol_selection(n, &UseSeeds::derive(h, d + 1, 0), z))
-            };
             let mut smp = SobolSampler::new(seed, pixel, s);
             for d in [dims::CAMERA, dims::LIGHT_POINT, dims::BSDF_DIRECTION] {
-                assert_eq!(
-                    smp.sample_2d(Draw::once(d)),
-                    point(s, d),
-                    "2-D use {d}, s {s}"
-                );
+                let p = documented_2d(h, d, s, 0, 1);
+                assert_eq!(smp.sample_2d(Draw::once(d)), p, "2-D use {d}, s {s}");
+                assert_eq!(smp.sample_1d(Draw::once(d)), p.x, "1-D draw of {d}, s {s}");
             }
+            // The camera is the plain padded point of its own seeds.
+            let [x, y] = owen_sobol_2d(s, &UseSeeds::derive(h, dims::CAMERA, 0));
+            assert_eq!(
+                smp.sample_2d(Draw::once(dims::CAMERA)),
+                Vec2::new(fixed_to_f32(x), fixed_to_f32(y))
+            );
             for d in [dims::LIGHT_SELECT, dims::BSDF_LOBE] {
                 assert_eq!(
                     smp.sample_1d(Draw::once(d)),
-                    selection(s, d),
+                    documented_selection(h, d, s, 0, 1),
                     "selection {d}, s {s}"
                 );
             }
-            // Not single draws: the next vertex's dimensions, and point number 2s + 1 (within
-            // epoch 0, whose seeds `point` and `selection` use).
+            // Not single draws: the next vertex's dimensions, and point number 2s + 1.
             for d in [dims::LIGHT_POINT, dims::BSDF_DIRECTION] {
                 let v = d + dims::PER_VERTEX;
-                assert_eq!(smp.sample_2d(Draw::once(v)), point(s, v), "use {v}");
+                assert_eq!(
+                    smp.sample_2d(Draw::once(v)),
+                    documented_2d(h, v, s, 0, 1),
+                    "use {v}"
+                );
             }
-            if s < u32::MAX / 2 {
-                let n = 2 * s + 1;
-                for (sel, d) in [
-                    (dims::LIGHT_SELECT, dims::LIGHT_POINT),
-                    (dims::BSDF_LOBE, dims::BSDF_DIRECTION),
-                ] {
-                    let z = smp.sample_1d(Draw::new(sel, 1, 2));
-                    assert_eq!(z, selection(n, sel), "use {sel}, 1 of 2");
-                    let p = smp.sample_2d(Draw::new(d, 1, 2));
-                    assert_eq!(p, point(n, d), "use {d}, 1 of 2");
+            for (sel, d) in [
+                (dims::LIGHT_SELECT, dims::LIGHT_POINT),
+                (dims::BSDF_LOBE, dims::BSDF_DIRECTION),
+            ] {
+                let z = smp.sample_1d(Draw::new(sel, 1, 2));
+                assert_eq!(
+                    z,
+                    documented_selection(h, sel, s, 1, 2),
+                    "use {sel}, 1 of 2"
+                );
+                let p = smp.sample_2d(Draw::new(d, 1, 2));
+                assert_eq!(p, documented_2d(h, d, s, 1, 2), "use {d}, 1 of 2");
+            }
+        }
+    }
+
+    /// The direction numbers are Joe & Kuo's: the initial m of each dimension and the next
+    /// ones from the integer form of the recurrence, `mₖ = 2a₁mₖ₋₁ ⊕ 2²a₂mₖ₋₂ ⊕ … ⊕
+    /// 2ˢmₖ₋ₛ ⊕ mₖ₋ₛ`, worked out by hand for the first eight of each.
+    #[test]
+    fn direction_numbers_are_joe_and_kuo() {
+        let expect: [[u32; 8]; SOBOL_DIMENSIONS] = [
+            [1; 8],
+            [1, 3, 5, 15, 17, 51, 85, 255],
+            [1, 3, 3, 9, 29, 23, 71, 197],
+            [1, 3, 1, 5, 31, 29, 81, 147],
+            [1, 1, 1, 11, 31, 55, 61, 157],
+            [1, 1, 3, 3, 25, 9, 43, 251],
+            [1, 3, 5, 13, 11, 37, 31, 227],
+            [1, 1, 5, 5, 17, 9, 9, 45],
+        ];
+        for (d, e) in expect.iter().enumerate() {
+            let m: Vec<u32> = (0..8).map(|k| SOBOL_DIRECTIONS[d][k] >> (31 - k)).collect();
+            assert_eq!(m, e, "dimension {d}");
+            for i in [1u32, 6, 255, 0x8000_0001, u32::MAX] {
+                let mut x = 0;
+                for (k, v) in SOBOL_DIRECTIONS[d].iter().enumerate() {
+                    if i & (1 << k) != 0 {
+                        x ^= v;
+                    }
                 }
+                assert_eq!(sobol_dimension(d, i), x, "dimension {d}, point {i}");
             }
         }
     }

@@ -4,29 +4,47 @@
 //! * **within a 2-D use** (CAMERA, LIGHT_POINT, BSDF_DIRECTION, also at deeper path vertices):
 //!   every aligned block of 2ᵐ points of the ordered set `n = s · count + j` is a
 //!   (0, m, 2)-net — every elementary interval of area 2⁻ᵐ holds exactly one point — for
-//!   `count = 1` and `count > 1` (the set over the pixel samples `s` and the draws `j`), in
-//!   several pixels under several seeds;
+//!   `count > 1` (the set over the pixel samples `s` and the draws `j`) and for every use of
+//!   `count = 1` but the first shading point's, in several pixels under several seeds. The
+//!   single draws of the first shading point are coordinates of the camera's point (below), so
+//!   a block of theirs is a (t, m, 2)-net with exactly the t of their Sobol dimensions
+//!   ([`T_LIGHT_POINT`], [`T_BSDF_DIRECTION`]): at most 2;
 //! * **every 1-D projection** of every use is stratified the same way;
 //! * **any prefix length** `N` (a sample count that is not a power of two, or a `--time` render
-//!   stopped anywhere): every elementary interval of area 2⁻ᵐ holds between `⌊N/2ᵐ⌋` and
-//!   `⌊N/2ᵐ⌋ + popcount(N mod 2ᵐ)` points;
+//!   stopped anywhere): every elementary interval of area 2⁻ᵐ holds between the counts that the
+//!   nets of the binary digits of `N` imply (`⌊N/2ᵐ⌋` and `⌊N/2ᵐ⌋ + popcount(N mod 2ᵐ)` where
+//!   t = 0);
 //! * **a selection and what it selects** (the light selection and the point on the light, the
 //!   lobe choice and the BSDF direction: `dims::selected_use`) are one 3-D point: every aligned
 //!   block of 2ᵐ of them is a (1, m, 3)-net — every elementary box of volume 2¹⁻ᵐ holds exactly
 //!   two points (t = 1 is the best any base-2 construction can do with a (0, 2) pair in it, see
-//!   the module documentation of `veach_sampling::sobol`);
+//!   the module documentation of `veach_sampling::sobol`); the first shading point's single
+//!   draws, a (t, m, 3)-net with their dimensions' t ([`T_LIGHT_SELECTION`],
+//!   [`T_BSDF_SELECTION`]);
+//! * **the camera and the first shading point** (single draws) are one 8-D point: every aligned
+//!   block is a (t, m, 8)-net, and the camera jitter with the point on the light, and with the
+//!   BSDF direction, (t, m, 4)-nets, each with exactly its t ([`T_CAMERA_LIGHT`],
+//!   [`T_CAMERA_BSDF`], [`T_FIRST_VERTEX`]);
 //! * **across other uses** only what padding can give: the 2-D projection of two different uses
-//!   (the camera jitter and the point on the light of the same pixel sample, …) is a Latin
+//!   (the point on the light and the BSDF direction for `count` > 1, …) is a Latin
 //!   hypercube at every 2ᵐ — each row and each column one point — but *not* a net (the uses are
 //!   paired by independent shuffles). Their independence is tested in `sobol_stats.rs`.
 //!
+//! The t tables are checked against the unscrambled points of the Sobol dimensions that the
+//! sampler documents ([`t_tables_are_those_of_the_unscrambled_dimensions`]); that a nested
+//! scramble keeps t exactly (it maps every elementary interval onto one of the same shape) is
+//! what the tests of the scrambled points then check.
+//!
 //! Negative twins: independent points, an Owen scramble that forgot the bit reversal, an index
-//! shuffle that forgot it, and a selection padded as a use of its own, must each fail the test
-//! that guards against them.
+//! shuffle that forgot it, a selection padded as a use of its own, and a first shading point
+//! padded like the other uses, must each fail the test that guards against them.
 
 use glam::Vec2;
 use veach_sampling::owen::{fixed_to_f32, laine_karras_permutation, owen_scramble};
-use veach_sampling::sobol::{UseSeeds, owen_sobol_selection, pixel_hash, sobol_2d};
+use veach_sampling::sobol::{
+    UseSeeds, first_vertex_sobol_dimensions, owen_sobol_2d, owen_sobol_selection, pixel_hash,
+    sobol_dimension,
+};
 use veach_sampling::{
     Draw, IndependentSampler, PixelSampler, SampleKey, Sampler, SobolSampler, dims,
 };
@@ -54,6 +72,41 @@ const USES_1D: [(&str, u32); 5] = [
         dims::LIGHT_SELECT + 2 * dims::PER_VERTEX,
     ),
 ];
+
+/// t of every aligned block of 2ᵐ points, m = 0 … 10, of the first shading point's point on
+/// the light (single draws): Sobol dimensions 2 and 3.
+const T_LIGHT_POINT: [u32; 11] = [0, 0, 1, 2, 0, 1, 1, 1, 1, 1, 1];
+/// The same for the first shading point's BSDF direction: dimensions 4 and 6.
+const T_BSDF_DIRECTION: [u32; 11] = [0, 0, 0, 0, 0, 1, 2, 1, 2, 1, 1];
+/// The first shading point's light selection and point on the light: dimensions 2, 3, 5.
+const T_LIGHT_SELECTION: [u32; 11] = [0, 0, 1, 2, 1, 2, 2, 2, 2, 3, 3];
+/// The first shading point's lobe choice and BSDF direction: dimensions 4, 6, 7.
+const T_BSDF_SELECTION: [u32; 11] = [0, 0, 1, 1, 2, 3, 2, 2, 3, 3, 2];
+/// The camera jitter and the first point on the light: dimensions 0, 1, 2, 3.
+const T_CAMERA_LIGHT: [u32; 11] = [0, 0, 1, 2, 2, 2, 2, 2, 3, 3, 2];
+/// The camera jitter and the first BSDF direction: dimensions 0, 1, 4, 6.
+const T_CAMERA_BSDF: [u32; 11] = [0, 0, 1, 2, 3, 2, 2, 3, 3, 3, 3];
+/// All eight coordinates of the camera and the first shading point, m = 0 … 8.
+const T_FIRST_VERTEX: [u32; 9] = [0, 0, 1, 2, 3, 3, 4, 4, 4];
+
+/// The t of a block of 2ᵐ points of the 2-D use `dim` drawn `count` times per pixel sample.
+fn t_2d(dim: u32, count: u32, m: u32) -> u32 {
+    match (dim, count) {
+        (dims::LIGHT_POINT, 1) => T_LIGHT_POINT[m as usize],
+        (dims::BSDF_DIRECTION, 1) => T_BSDF_DIRECTION[m as usize],
+        _ => 0,
+    }
+}
+
+/// The t of a block of 2ᵐ points of the selection `sel` and the point it selects for.
+fn t_selection(sel: u32, count: u32, m: u32) -> u32 {
+    match (sel, count) {
+        (dims::LIGHT_SELECT, 1) => T_LIGHT_SELECTION[m as usize],
+        (dims::BSDF_LOBE, 1) => T_BSDF_SELECTION[m as usize],
+        // Dimensions 0, 1, 2 (no (0, m, 3)-net exists in base 2 from m = 2 on).
+        _ => (m >= 2) as u32,
+    }
+}
 
 /// Pixel samples of a 640 × 480 image in a few pixels under a few seeds.
 fn keys() -> Vec<SampleKey> {
@@ -106,13 +159,20 @@ struct Broken {
 impl Source for Broken {
     fn point(&self, key: &SampleKey, draw: Draw, _two_d: bool) -> Vec2 {
         let n = key.index * draw.count + draw.index;
-        let seeds = UseSeeds::derive(pixel_hash(key.seed, key.pixel()), draw.dimension, 0);
-        let shuffled = if self.shuffle_unreversed {
-            laine_karras_permutation(n, seeds.shuffle)
-        } else {
-            owen_scramble(n, seeds.shuffle)
+        let h = pixel_hash(key.seed, key.pixel());
+        let seeds = UseSeeds::derive(h, draw.dimension, 0);
+        // A single draw of the first shading point takes its Sobol dimensions of the camera's
+        // shuffled number; every other draw dimensions 0 and 1 of its own.
+        let (shuffle, [dx, dy]) = match first_vertex_sobol_dimensions(draw.dimension) {
+            Some(d) if draw.count == 1 => (UseSeeds::derive(h, dims::CAMERA, 0).shuffle, d),
+            _ => (seeds.shuffle, [0, 1]),
         };
-        let [x, y] = sobol_2d(shuffled);
+        let shuffled = if self.shuffle_unreversed {
+            laine_karras_permutation(n, shuffle)
+        } else {
+            owen_scramble(n, shuffle)
+        };
+        let [x, y] = [sobol_dimension(dx, shuffled), sobol_dimension(dy, shuffled)];
         let scramble = |v: u32, s: u32| {
             if self.coordinates_unreversed {
                 laine_karras_permutation(v, s)
@@ -163,20 +223,66 @@ fn cell_counts(pts: &[[u32; 2]], a: u32, b: u32) -> Vec<u32> {
     counts
 }
 
-/// Err(shape) unless `pts` (2ᵐ of them) is a (0, m, 2)-net.
-fn net(pts: &[[u32; 2]]) -> Result<(), String> {
+/// Every shape of elementary box of volume 2⁻q in K dimensions: the compositions of q into K
+/// non-negative parts.
+fn shapes<const K: usize>(q: u32) -> Vec<[u32; K]> {
+    fn rec<const K: usize>(q: u32, k: usize, cur: &mut [u32; K], out: &mut Vec<[u32; K]>) {
+        if k == K - 1 {
+            cur[k] = q;
+            out.push(*cur);
+            return;
+        }
+        for a in 0..=q {
+            cur[k] = a;
+            rec(q - a, k + 1, cur, out);
+        }
+    }
+    let mut out = Vec::new();
+    rec(q, 0, &mut [0; K], &mut out);
+    out
+}
+
+/// Err(box) unless `pts` (2ᵐ of them, 24-bit fixed point) is a (t, m, K)-net: every
+/// elementary box of volume 2ᵗ⁻ᵐ holds exactly 2ᵗ points.
+fn t_net<const K: usize>(pts: &[[u32; K]], t: u32) -> Result<(), String> {
     assert!(pts.len().is_power_of_two());
     let m = pts.len().trailing_zeros();
-    for a in 0..=m {
-        if let Some(c) = cell_counts(pts, a, m - a).iter().find(|&&c| c != 1) {
+    assert!(t <= m);
+    for shape in shapes::<K>(m - t) {
+        let mut counts = vec![0u32; 1 << (m - t)];
+        for p in pts {
+            let mut cell = 0u32;
+            for (x, &a) in p.iter().zip(&shape) {
+                cell = (cell << a) | if a == 0 { 0 } else { x >> (24 - a) };
+            }
+            counts[cell as usize] += 1;
+        }
+        if let Some(c) = counts.iter().find(|&&c| c != 1 << t) {
             return Err(format!(
-                "{} points, shape 2^-{a} x 2^-{}: a cell holds {c}",
-                pts.len(),
-                m - a
+                "{} points, t = {t}, box 2^-{shape:?}: a box holds {c}",
+                pts.len()
             ));
         }
     }
     Ok(())
+}
+
+/// Err unless `pts` is a (t, m, K)-net with exactly this t: a (t, m, K)-net and, for t > 0, not
+/// a (t − 1, m, K)-net.
+fn exact_t<const K: usize>(pts: &[[u32; K]], t: u32) -> Result<(), String> {
+    t_net(pts, t)?;
+    if t > 0 && t_net(pts, t - 1).is_ok() {
+        return Err(format!(
+            "{} points: a (t-1)-net, t = {t} expected",
+            pts.len()
+        ));
+    }
+    Ok(())
+}
+
+/// Err(shape) unless `pts` (2ᵐ of them) is a (0, m, 2)-net.
+fn net(pts: &[[u32; 2]]) -> Result<(), String> {
+    t_net(pts, 0)
 }
 
 /// Err unless every 1-D projection `axis` of `pts` (2ᵐ of them) has one point per 2⁻ᵐ interval.
@@ -193,15 +299,15 @@ fn stratified(pts: &[[u32; 2]], axis: usize) -> Result<(), String> {
 }
 
 /// Applies `check` to every aligned block of 2ᵐ points, m ≤ `max_m`.
-fn every_block(
-    pts: &[[u32; 2]],
+fn every_block<const K: usize>(
+    pts: &[[u32; K]],
     max_m: u32,
-    check: impl Fn(&[[u32; 2]]) -> Result<(), String>,
+    check: impl Fn(&[[u32; K]], u32) -> Result<(), String>,
 ) -> Result<(), String> {
     for m in 0..=max_m {
         let len = 1usize << m;
         for (b, block) in pts.chunks_exact(len).enumerate() {
-            check(block).map_err(|e| format!("block {b} of 2^{m}: {e}"))?;
+            check(block, m).map_err(|e| format!("block {b} of 2^{m}: {e}"))?;
         }
     }
     Ok(())
@@ -219,7 +325,8 @@ fn every_2d_use_is_a_net_at_every_power_of_two() {
         for key in keys() {
             for (name, dim) in USES_2D {
                 let pts = use_points(&SOBOL, key, dim, count, spp_for(count), true);
-                if let Err(e) = every_block(&pts, MAX_M, net) {
+                let check = |b: &[[u32; 2]], m| exact_t(b, t_2d(dim, count, m));
+                if let Err(e) = every_block(&pts, MAX_M, check) {
                     panic!("{name}, count {count}, {key:?}: {e}");
                 }
             }
@@ -233,7 +340,7 @@ fn every_1d_use_is_stratified_at_every_power_of_two() {
         for key in keys() {
             for (name, dim) in USES_1D {
                 let pts = use_points(&SOBOL, key, dim, count, spp_for(count), false);
-                if let Err(e) = every_block(&pts, MAX_M, |b| stratified(b, 0)) {
+                if let Err(e) = every_block(&pts, MAX_M, |b, _| stratified(b, 0)) {
                     panic!("{name}, count {count}, {key:?}: {e}");
                 }
             }
@@ -241,13 +348,24 @@ fn every_1d_use_is_stratified_at_every_power_of_two() {
     }
 }
 
-/// Any prefix of N points: every elementary interval of area 2⁻ᵐ (m ≤ 12, every shape) holds
-/// between ⌊N/2ᵐ⌋ and ⌊N/2ᵐ⌋ + popcount(N mod 2ᵐ) points.
-fn prefix_bounds(pts: &[[u32; 2]]) -> Result<(), String> {
+/// Any prefix of N points, the union of the aligned blocks of the binary digits of N (N =
+/// Σ 2ᵏ, each block a (tₖ, k, 2)-net): every elementary interval of area 2⁻ᵐ (m ≤ 12, every
+/// shape) holds exactly 2ᵏ⁻ᵐ points of a block with k − tₖ ≥ m, and at most min(2ᵏ, 2ᵗᵏ) of a
+/// smaller one (the interval lies in an elementary interval of area 2^(tₖ−k), which holds 2ᵗᵏ).
+/// With t = 0 the bounds are ⌊N/2ᵐ⌋ and ⌊N/2ᵐ⌋ + popcount(N mod 2ᵐ).
+fn prefix_bounds(pts: &[[u32; 2]], t: impl Fn(u32) -> u32) -> Result<(), String> {
     let n = pts.len() as u32;
     for m in 0..=12u32 {
-        let lo = n >> m;
-        let hi = lo + (n & ((1 << m) - 1)).count_ones();
+        let (mut lo, mut hi) = (0, 0);
+        for k in (0..32).filter(|k| n >> k & 1 == 1) {
+            let tk = t(k.min(MAX_M));
+            if k >= m + tk {
+                lo += 1 << (k - m);
+                hi += 1 << (k - m);
+            } else {
+                hi += 1 << k.min(tk);
+            }
+        }
         for a in 0..=m {
             for c in cell_counts(pts, a, m - a) {
                 if c < lo || c > hi {
@@ -281,7 +399,7 @@ fn any_sample_count_is_a_union_of_nets() {
         for key in keys() {
             for (name, dim) in USES_2D {
                 let pts = use_points(&SOBOL, key, dim, count, spp, true);
-                if let Err(e) = prefix_bounds(&pts) {
+                if let Err(e) = prefix_bounds(&pts, |k| t_2d(dim, count, k)) {
                     panic!("{name}, {spp} spp x {count}, {key:?}: {e}");
                 }
             }
@@ -358,7 +476,7 @@ fn pairs_across_uses_are_latin_hypercubes() {
         for key in keys() {
             for c in CROSS {
                 let pts = cross_points(&SOBOL, key, c, count);
-                let lhs = |b: &[[u32; 2]]| stratified(b, 0).and(stratified(b, 1));
+                let lhs = |b: &[[u32; 2]], _| stratified(b, 0).and(stratified(b, 1));
                 if let Err(e) = every_block(&pts, MAX_M, lhs) {
                     panic!("{}, count {count}, {key:?}: {e}", c.0);
                 }
@@ -411,50 +529,142 @@ fn selection_points(key: SampleKey, sel: u32, count: u32, spp: u32, padded: bool
     pts
 }
 
-/// Err(box) unless `pts` (2ᵐ of them, m ≥ 1) is a (1, m, 3)-net: every elementary box
-/// 2⁻ᵃ × 2⁻ᵇ × 2⁻ᶜ of volume 2¹⁻ᵐ holds exactly two points.
-fn net_1_3(pts: &[[u32; 3]]) -> Result<(), String> {
-    assert!(pts.len().is_power_of_two() && pts.len() >= 2);
-    let q = pts.len().trailing_zeros() - 1;
-    for a in 0..=q {
-        for b in 0..=q - a {
-            let c = q - a - b;
-            let mut counts = vec![0u32; 1 << q];
-            for p in pts {
-                let cell = ((p[0] >> (24 - a)) << (b + c))
-                    | ((p[1] >> (24 - b)) << c)
-                    | (p[2] >> (24 - c));
-                counts[cell as usize] += 1;
-            }
-            if let Some(k) = counts.iter().find(|&&k| k != 2) {
-                return Err(format!(
-                    "{} points, box 2^-{a} x 2^-{b} x 2^-{c}: a box holds {k}",
-                    pts.len()
-                ));
-            }
-        }
-    }
-    Ok(())
-}
-
 /// A selection and the point it selects for are one Owen-scrambled (1, 3)-sequence: every
-/// aligned block of 2ᵐ of their points (m = 1 … 10) is a (1, m, 3)-net, for one and for several
-/// draws per pixel sample. So the points that select a light of probability 2⁻ᵏ are a
-/// (1, m − k, 2)-net on that light's square; the point's own two coordinates stay a
-/// (0, m, 2)-net (`every_2d_use_is_a_net_at_every_power_of_two`).
+/// aligned block of 2ᵐ of their points (m = 1 … 10) is a (1, m, 3)-net, for several draws per
+/// pixel sample and for single draws past the first shading point. So the points that select a
+/// light of probability 2⁻ᵏ are a (1, m − k, 2)-net on that light's square; the point's own two
+/// coordinates stay a (0, m, 2)-net (`every_2d_use_is_a_net_at_every_power_of_two`). The first
+/// shading point's single draws are coordinates of the camera's point, a (t, m, 3)-net with
+/// their Sobol dimensions' t.
 #[test]
 fn selection_and_selected_point_are_a_3d_net() {
     for count in [1u32, 3, 300] {
         for key in keys() {
             for (name, sel) in SELECTIONS {
                 let pts = selection_points(key, sel, count, spp_for(count), false);
-                for m in 1..=MAX_M {
-                    for (b, block) in pts.chunks_exact(1 << m).enumerate() {
-                        if let Err(e) = net_1_3(block) {
-                            panic!("{name}, count {count}, {key:?}, block {b} of 2^{m}: {e}");
-                        }
-                    }
+                let check = |b: &[[u32; 3]], m| exact_t(b, t_selection(sel, count, m));
+                if let Err(e) = every_block(&pts, MAX_M, check) {
+                    panic!("{name}, count {count}, {key:?}: {e}");
                 }
+            }
+        }
+    }
+}
+
+/// The single draws of the camera and the first shading point of pixel samples 0 … spp − 1, as
+/// one 8-D point each: camera x, y, light point x, y, light selection, BSDF direction x, y,
+/// lobe choice. `padded`: the negative twin, each use the point of its own shuffle (as every
+/// use past the first shading point).
+fn first_vertex_points(key: SampleKey, spp: u32, padded: bool) -> Vec<[u32; 8]> {
+    let h = pixel_hash(key.seed, key.pixel());
+    (0..spp)
+        .map(|s| {
+            let mut smp = SobolSampler::for_sample(&SampleKey { index: s, ..key });
+            let mut two = |d: u32| {
+                let p = if padded {
+                    let [x, y] = owen_sobol_2d(s, &UseSeeds::derive(h, d, 0));
+                    Vec2::new(fixed_to_f32(x), fixed_to_f32(y))
+                } else {
+                    smp.sample_2d(Draw::once(d))
+                };
+                [fixed(p.x), fixed(p.y)]
+            };
+            let [cx, cy] = two(dims::CAMERA);
+            let [lx, ly] = two(dims::LIGHT_POINT);
+            let [bx, by] = two(dims::BSDF_DIRECTION);
+            let mut smp = SobolSampler::for_sample(&SampleKey { index: s, ..key });
+            let ls = fixed(smp.sample_1d(Draw::once(dims::LIGHT_SELECT)));
+            let bl = fixed(smp.sample_1d(Draw::once(dims::BSDF_LOBE)));
+            [cx, cy, lx, ly, ls, bx, by, bl]
+        })
+        .collect()
+}
+
+/// The camera jitter and the first shading point's single draws are coordinates of one
+/// Owen-scrambled Sobol point: every aligned block of 2ᵐ of them is a (t, m, 8)-net (m ≤ 8),
+/// and the camera with the point on the light, and with the BSDF direction, (t, m, 4)-nets
+/// (m ≤ 10), each with exactly the t of its Sobol dimensions. So the jitter and the technique
+/// points are stratified jointly, where padding pairs them at random.
+#[test]
+fn camera_and_first_shading_point_are_one_net() {
+    for key in keys() {
+        let pts = first_vertex_points(key, 1 << MAX_M, false);
+        let light: Vec<[u32; 4]> = pts.iter().map(|p| [p[0], p[1], p[2], p[3]]).collect();
+        let bsdf: Vec<[u32; 4]> = pts.iter().map(|p| [p[0], p[1], p[5], p[6]]).collect();
+        let r = every_block(&light, MAX_M, |b, m| exact_t(b, T_CAMERA_LIGHT[m as usize]))
+            .and(every_block(&bsdf, MAX_M, |b, m| {
+                exact_t(b, T_CAMERA_BSDF[m as usize])
+            }))
+            .and(every_block(&pts[..256], 8, |b, m| {
+                exact_t(b, T_FIRST_VERTEX[m as usize])
+            }));
+        if let Err(e) = r {
+            panic!("{key:?}: {e}");
+        }
+    }
+}
+
+/// The tables of t are those of the unscrambled Sobol dimensions that
+/// `first_vertex_sobol_dimensions` documents (the first block and one at an offset: a digital
+/// sequence's aligned blocks are digital shifts of each other), so the tests above check the
+/// scramble against the construction, not against a table fitted to the sampler's output.
+#[test]
+fn t_tables_are_those_of_the_unscrambled_dimensions() {
+    let d = |u: u32| first_vertex_sobol_dimensions(u).unwrap();
+    let ([c0, c1], [l0, l1], [ls, _], [b0, b1], [bl, _]) = (
+        d(dims::CAMERA),
+        d(dims::LIGHT_POINT),
+        d(dims::LIGHT_SELECT),
+        d(dims::BSDF_DIRECTION),
+        d(dims::BSDF_LOBE),
+    );
+    let at = |n: u32, ds: &[usize]| -> Vec<u32> {
+        ds.iter().map(|&k| sobol_dimension(k, n) >> 8).collect()
+    };
+    fn block<const K: usize>(f: &impl Fn(u32) -> Vec<u32>, start: u32, m: u32) -> Vec<[u32; K]> {
+        (start..start + (1 << m))
+            .map(|n| f(n).try_into().unwrap())
+            .collect()
+    }
+    for start_block in [0u32, 5] {
+        for m in 0..=MAX_M {
+            let start = start_block << m;
+            let checks = [
+                exact_t(&block::<2>(&|n| at(n, &[c0, c1]), start, m), 0),
+                exact_t(
+                    &block::<2>(&|n| at(n, &[l0, l1]), start, m),
+                    T_LIGHT_POINT[m as usize],
+                ),
+                exact_t(
+                    &block::<2>(&|n| at(n, &[b0, b1]), start, m),
+                    T_BSDF_DIRECTION[m as usize],
+                ),
+                exact_t(
+                    &block::<3>(&|n| at(n, &[l0, l1, ls]), start, m),
+                    T_LIGHT_SELECTION[m as usize],
+                ),
+                exact_t(
+                    &block::<3>(&|n| at(n, &[b0, b1, bl]), start, m),
+                    T_BSDF_SELECTION[m as usize],
+                ),
+                exact_t(
+                    &block::<4>(&|n| at(n, &[c0, c1, l0, l1]), start, m),
+                    T_CAMERA_LIGHT[m as usize],
+                ),
+                exact_t(
+                    &block::<4>(&|n| at(n, &[c0, c1, b0, b1]), start, m),
+                    T_CAMERA_BSDF[m as usize],
+                ),
+            ];
+            for (i, c) in checks.iter().enumerate() {
+                if let Err(e) = c {
+                    panic!("table {i}, block {start_block} of 2^{m}: {e}");
+                }
+            }
+            if m <= 8 {
+                let all = [c0, c1, l0, l1, ls, b0, b1, bl];
+                let b = block::<8>(&|n| at(n, &all), start, m);
+                exact_t(&b, T_FIRST_VERTEX[m as usize]).unwrap();
             }
         }
     }
@@ -463,7 +673,7 @@ fn selection_and_selected_point_are_a_3d_net() {
 // ---- negative twins ----
 
 /// A selection padded like every other use (its own index shuffle) is only a Latin hypercube
-/// with the point it selects for: the (1, m, 3)-net test must catch it.
+/// with the point it selects for: the 3-D net test must catch it.
 #[test]
 fn padded_selection_fails_the_3d_net_test() {
     for key in keys() {
@@ -471,11 +681,33 @@ fn padded_selection_fails_the_3d_net_test() {
             let pts = selection_points(key, sel, 1, 1 << MAX_M, true);
             let failed = (1..=MAX_M).any(|m| {
                 pts.chunks_exact(1 << m)
-                    .any(|block| net_1_3(block).is_err())
+                    .any(|block| t_net(block, t_selection(sel, 1, m)).is_err())
             });
             assert!(
                 failed,
                 "{name} {key:?}: a padded selection kept every 3-D net"
+            );
+        }
+    }
+}
+
+/// The first shading point padded like the other uses (each use its own index shuffle) pairs
+/// the jitter and the technique points at random: the 4-D net tests must catch it.
+#[test]
+fn padded_first_shading_point_fails_the_camera_net_test() {
+    for key in keys() {
+        let pts = first_vertex_points(key, 1 << MAX_M, true);
+        for (name, [a, b]) in [("light point", [2, 3]), ("bsdf direction", [5, 6])] {
+            let four: Vec<[u32; 4]> = pts.iter().map(|p| [p[0], p[1], p[a], p[b]]).collect();
+            let t = if a == 2 {
+                T_CAMERA_LIGHT
+            } else {
+                T_CAMERA_BSDF
+            };
+            let kept = every_block(&four, MAX_M, |blk, m| t_net(blk, t[m as usize]));
+            assert!(
+                kept.is_err(),
+                "{name} {key:?}: padded points kept every 4-D net"
             );
         }
     }
@@ -492,7 +724,7 @@ fn independent_points_fail_the_net_and_latin_hypercube_tests() {
             );
             let pts = use_points(&INDEPENDENT, key, dim, 1, 100, true);
             assert!(
-                prefix_bounds(&pts).is_err(),
+                prefix_bounds(&pts, |_| 0).is_err(),
                 "{name} {key:?}: independent prefix within net bounds"
             );
         }
@@ -536,7 +768,7 @@ fn scramble_without_bit_reversal_fails_the_net_test() {
     for key in keys() {
         for (name, dim) in USES_2D {
             let pts = use_points(&twin, key, dim, 1, 1 << MAX_M, true);
-            let r = every_block(&pts, MAX_M, net);
+            let r = every_block(&pts, MAX_M, |b, m| t_net(b, t_2d(dim, 1, m)));
             assert!(
                 r.is_err(),
                 "{name} {key:?}: a non-nested scramble kept every net"
@@ -554,7 +786,7 @@ fn shuffle_without_bit_reversal_fails_the_net_test() {
     for key in keys() {
         for (name, dim) in USES_2D {
             let pts = use_points(&twin, key, dim, 1, 1 << MAX_M, true);
-            let r = every_block(&pts, MAX_M, net);
+            let r = every_block(&pts, MAX_M, |b, m| t_net(b, t_2d(dim, 1, m)));
             assert!(
                 r.is_err(),
                 "{name} {key:?}: a non-nested shuffle kept every net"

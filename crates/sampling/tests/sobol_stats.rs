@@ -11,7 +11,9 @@ use glam::Vec2;
 use std::f64::consts::{E, PI};
 use veach_sampling::chi2::{Chi2Outcome, chi2_from_counts, chi2_survival, sidak};
 use veach_sampling::owen::{fixed_to_f32, laine_karras_permutation, owen_scramble};
-use veach_sampling::sobol::{UseSeeds, owen_sobol_2d, pixel_hash, sobol_2d};
+use veach_sampling::sobol::{
+    UseSeeds, first_vertex_sobol_dimensions, owen_sobol_2d, pixel_hash, sobol_2d,
+};
 use veach_sampling::{
     Draw, IndependentSampler, PixelSampler, SampleKey, Sampler, SobolSampler, dims,
 };
@@ -343,8 +345,8 @@ fn negative_uses_sharing_a_scramble_fail_the_independence_test() {
 /// two flips agree: C ~ Binomial(32, ½), E[(C − 16)²] = 8 exactly — for an ideal nested scramble.
 /// (Per-point independence cannot see the pairing: without the shuffle every point is still
 /// uniform and independent of the other use, but C is 0 or 32.) z-test of the mean of (C − 16)²
-/// over 64 × 64 pixels. A selection and the point it selects for share their shuffle by design
-/// (C = 16 exactly): `tests/sobol.rs` checks that pair as one (1, m, 3)-net instead.
+/// over 64 × 64 pixels. Uses that share a shuffle by design ([`PADDED`] leaves them out) are
+/// checked as nets in `tests/sobol.rs` instead.
 fn pairing(which: Which, a: Coord, b: Coord) -> (f64, String) {
     let n = 64;
     let mut d = Vec::new();
@@ -367,18 +369,44 @@ fn pairing(which: Which, a: Coord, b: Coord) -> (f64, String) {
     )
 }
 
-/// The pairs of [`CROSS`] that are different uses (padded), not a selection and its point.
-fn padded_pairs() -> impl Iterator<Item = &'static (Coord, Coord, u32)> {
-    CROSS[..7]
-        .iter()
-        .filter(|(a, b, _)| dims::selected_use(a.1) != Some(b.1))
-}
+/// Pairs of padded uses (single draws): not a selection and its point, and not two of the
+/// camera's and the first shading point's single draws, which share the camera's shuffle by
+/// design (C = 16 exactly; `tests/sobol.rs` checks them as one net).
+const PADDED: [(Coord, Coord); 4] = [
+    (
+        ("technique choice", dims::TECHNIQUE_CHOICE, false, 0),
+        ("bsdf lobe", dims::BSDF_LOBE, false, 0),
+    ),
+    (
+        ("light point.x", dims::LIGHT_POINT, true, 0),
+        (
+            "light point.x, depth 1",
+            dims::LIGHT_POINT + dims::PER_VERTEX,
+            true,
+            0,
+        ),
+    ),
+    (
+        ("camera.x", dims::CAMERA, true, 0),
+        (
+            "bsdf direction.x, depth 1",
+            dims::BSDF_DIRECTION + dims::PER_VERTEX,
+            true,
+            0,
+        ),
+    ),
+    (
+        ("technique choice", dims::TECHNIQUE_CHOICE, false, 0),
+        ("light select", dims::LIGHT_SELECT, false, 0),
+    ),
+];
 
 #[test]
 fn uses_are_paired_by_independent_shuffles() {
-    assert_eq!(padded_pairs().count(), 4);
-    for (a, b, _) in padded_pairs() {
-        let (p, what) = pairing(Which::Sobol, *a, *b);
+    for (a, b) in PADDED {
+        let joint = |c: Coord| first_vertex_sobol_dimensions(c.1).is_some();
+        assert!(!(joint(a) && joint(b)) && dims::selected_use(a.1) != Some(b.1));
+        let (p, what) = pairing(Which::Sobol, a, b);
         println!("pairing {} / {}: {what}", a.0, b.0);
         assert!(p >= alpha(), "pairing {} / {}: {what}", a.0, b.0);
     }
@@ -386,8 +414,8 @@ fn uses_are_paired_by_independent_shuffles() {
 
 #[test]
 fn negative_unshuffled_uses_fail_the_pairing_test() {
-    for (a, b, _) in padded_pairs() {
-        let (p, what) = pairing(Which::Unshuffled, *a, *b);
+    for (a, b) in PADDED {
+        let (p, what) = pairing(Which::Unshuffled, a, b);
         println!("twin pairing {} / {}: {what}", a.0, b.0);
         assert!(p < alpha(), "unshuffled {} / {} passed: {what}", a.0, b.0);
     }
