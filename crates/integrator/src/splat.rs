@@ -49,6 +49,11 @@ use veach_accel::spawn_ray_to;
 use veach_lights::{Light, ShadingPoint};
 use veach_sampling::{Draw, PixelSampler, SampleKey, dims};
 
+/// The light selection of an emitter splat's sampler: vertex 1's.
+const SPLAT_SELECT: u32 = dims::LIGHT_SELECT + dims::PER_VERTEX;
+/// The point on the light of an emitter splat's sampler: vertex 1's.
+const SPLAT_POINT: u32 = dims::LIGHT_POINT + dims::PER_VERTEX;
+
 /// How many points on emitters a render connects to the camera per sample index
 /// ([`RenderSettings::emitter_splats`]; see the [module documentation](self)).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -172,9 +177,12 @@ impl SplatPlan {
     /// Draw `k` of sample index `s`: the pixel it lands in (row-major index) and what it adds
     /// there, `Le · q / (1 + q²)`; `None` if it lands outside the image, is occluded, or carries
     /// nothing. Its sampler is the pixel sampler of the pseudo-pixel `W·H + k` (beyond every real
-    /// pixel), sample index `s`: the light selection and the point on the light are its uses
-    /// [`dims::LIGHT_SELECT`] and [`dims::LIGHT_POINT`], so under Sobol the points one draw puts
-    /// on its lights over a pixel's samples are one stratified set.
+    /// pixel), sample index `s`: the light selection and the point on the light are the uses
+    /// [`dims::LIGHT_SELECT`] and [`dims::LIGHT_POINT`] of path vertex 1 (offset by
+    /// [`dims::PER_VERTEX`]), so under Sobol the points one draw puts on its lights over a
+    /// pixel's samples are one stratified set, the selection and the point a (1, m, 3)-net.
+    /// (Vertex 0's single draws would be coordinates of the camera's point, which a splat has
+    /// no jitter to stratify against: `veach_sampling::sobol`.)
     pub(crate) fn splat<P: PixelSampler, S: DirectScene>(
         &self,
         scene: &S,
@@ -196,12 +204,12 @@ impl SplatPlan {
         // Draw k takes the emitters [k n/K, (k+1) n/K) of the list: each gets c = K/n draws in
         // expectation.
         let n = self.lights.len() as f64;
-        let u = sampler.sample_1d(Draw::once(dims::LIGHT_SELECT)) as f64;
+        let u = sampler.sample_1d(Draw::once(SPLAT_SELECT)) as f64;
         let slot = (((k as f64 + u) * n / self.count as f64) as usize).min(self.lights.len() - 1);
         let index = self.lights[slot];
         let light = &scene.lights()[index as usize];
         let origin = camera.origin();
-        let u = sampler.sample_2d(Draw::once(dims::LIGHT_POINT));
+        let u = sampler.sample_2d(Draw::once(SPLAT_POINT));
         let ls = light.sample_li(&ShadingPoint::at(origin), u)?;
         let pdf = ls.pdf.solid_angle()?.value();
         if !(ls.li.max_element() > 0.0) {

@@ -275,10 +275,12 @@ fn light_sampling_slope<P: PixelSampler>(scene: &TestScene, exact: f64) -> f64 {
 #[test]
 fn convergence_rate_quad_light_of_two_triangles() {
     // The same quad light as two triangles (area sampling, each chosen with probability ½):
-    // the light selection and the point on the chosen triangle are one Owen-scrambled
-    // (1, 3)-sequence, so the points that choose a triangle are a (1, m − 1, 2)-net on it and the
-    // estimate converges faster than N⁻¹. Padding the selection as a use of its own pairs it
-    // randomly with the point (a Latin hypercube): N⁻¹. Lambert's polygon formula is exact.
+    // the light selection and the point on the chosen triangle are one Owen-scrambled 3-D point
+    // (at the first shading point, Sobol dimensions 2, 3, 5 of the camera's point: every block
+    // of 2ᵐ a (t, m, 3)-net with t ≤ 3 for m ≤ 10; past it the (1, 3)-sequence of dimensions
+    // 0, 1, 2), so the points that choose a triangle are a net on it and the estimate converges
+    // faster than N⁻¹. Padding the selection as a use of its own pairs it randomly with the
+    // point (a Latin hypercube): N⁻¹. Lambert's polygon formula is exact.
     let mut scene = TestScene::new(vec![
         Lambert::new(Vec3::ZERO).into(),
         Lambert::new(Vec3::splat(0.5)).into(),

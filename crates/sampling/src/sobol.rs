@@ -37,7 +37,9 @@
 //! is the union of the aligned nets of the binary digits of `N` (`N = 2^{m₁} + 2^{m₂} + …`, each
 //! block starting at a multiple of its size), so every elementary interval of area 2⁻ᵐ holds
 //! `⌊N/2ᵐ⌋` points plus at most one from each block smaller than 2ᵐ: between `⌊N/2ᵐ⌋` and
-//! `⌊N/2ᵐ⌋ + popcount(N mod 2ᵐ)` (tested exactly in `tests/sobol.rs`). Past 2³² points of one
+//! `⌊N/2ᵐ⌋ + popcount(N mod 2ᵐ)` (tested exactly in `tests/sobol.rs`; the first shading
+//! point's single draws, whose blocks are (t, m, 2)-nets with t ≤ 2, get the looser bounds those
+//! nets imply, tested there too). Past 2³² points of one
 //! use in one pixel the next 2³² get a fresh scramble (the seeds hash `n >> 32`).
 //!
 //! ## Why not ZSobol
@@ -56,7 +58,9 @@
 //! A light selection and the point on the chosen light (a lobe choice and the direction in the
 //! chosen lobe) are one decision in three dimensions: the estimate for one light depends on the
 //! points that selected it. So a selection ([`crate::dims::selected_use`]) is not padded as a
-//! use of its own: it takes Sobol dimension 2 of the *same* shuffled point number `n'` as the 2-D
+//! use of its own. Past the first shading point's single draws (which the next-but-one section
+//! makes coordinates of the camera's point instead, Sobol dimensions 2, 3, 5 and 4, 6, 7, with
+//! t ≤ 3), it takes Sobol dimension 2 of the *same* shuffled point number `n'` as the 2-D
 //! use it selects for (which takes dimensions 0 and 1), Owen-scrambled with its own seed.
 //! Dimensions 0, 1 and 2 of Sobol's sequence are a (1, 3)-sequence in base 2 (Sobol 1967: `t`
 //! is the sum of the primitive polynomials' degrees less one each, 0 + 0 + 1): every aligned
@@ -416,7 +420,9 @@ const FIRST_USES: [u32; 5] = [
 /// The single draws (`count` 1) of the camera and the first shading point's light and BSDF
 /// uses, 32-bit fixed point: computed together when the sampler is made, as five independent
 /// chains of multiplies the CPU overlaps, instead of one after another as the estimator asks
-/// for them. A cache only: each is the value the lazy path gives for that draw (tested).
+/// for them. These are the only draws that are coordinates of the camera's point (the module's
+/// "The camera and the first shading point"), so every such draw is served from here; the unit
+/// tests check each against that documented function.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct FirstVertex {
     camera: [u32; 2],
@@ -508,9 +514,12 @@ impl SobolSampler {
 }
 
 impl Sampler for SobolSampler {
-    /// A selection use ([`dims::selected_use`]) is the third coordinate of the point of the use
-    /// it selects for ([`owen_sobol_selection`], with the selected use's index shuffle and its
-    /// own coordinate scramble); every other 1-D use is the first coordinate of its own point.
+    /// A single draw of the first shading point's selections is a coordinate of the camera's
+    /// point ([`first_vertex_sobol_dimensions`]), and a 1-D draw of a 2-D use the first
+    /// coordinate of its 2-D draw. Otherwise a selection use ([`dims::selected_use`]) is the
+    /// third coordinate of the point of the use it selects for ([`owen_sobol_selection`], with
+    /// the selected use's index shuffle and its own coordinate scramble), and every other 1-D
+    /// use is the first coordinate of its own point.
     #[inline]
     fn sample_1d(&mut self, draw: Draw) -> f32 {
         if draw.count == 1 && draw.index == 0 {

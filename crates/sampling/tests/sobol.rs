@@ -358,7 +358,8 @@ fn prefix_bounds(pts: &[[u32; 2]], t: impl Fn(u32) -> u32) -> Result<(), String>
     for m in 0..=12u32 {
         let (mut lo, mut hi) = (0, 0);
         for k in (0..32).filter(|k| n >> k & 1 == 1) {
-            let tk = t(k.min(MAX_M));
+            // (The t tables stop at 2^MAX_M: a longer block indexes past them and panics.)
+            let tk = t(k);
             if k >= m + tk {
                 lo += 1 << (k - m);
                 hi += 1 << (k - m);
@@ -600,6 +601,27 @@ fn camera_and_first_shading_point_are_one_net() {
             }));
         if let Err(e) = r {
             panic!("{key:?}: {e}");
+        }
+    }
+}
+
+/// The Sobol dimensions of the camera's and the first shading point's single draws are the
+/// module documentation's table, and no other use has any.
+#[test]
+fn first_vertex_dimensions_are_the_documented_table() {
+    let table = [
+        (dims::CAMERA, [0, 1]),
+        (dims::LIGHT_POINT, [2, 3]),
+        (dims::LIGHT_SELECT, [5, 5]),
+        (dims::BSDF_DIRECTION, [4, 6]),
+        (dims::BSDF_LOBE, [7, 7]),
+    ];
+    for (u, d) in table {
+        assert_eq!(first_vertex_sobol_dimensions(u), Some(d), "use {u}");
+    }
+    for u in 0..5 * dims::PER_VERTEX {
+        if table.iter().all(|&(v, _)| v != u) {
+            assert_eq!(first_vertex_sobol_dimensions(u), None, "use {u}");
         }
     }
 }

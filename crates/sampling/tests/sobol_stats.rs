@@ -347,16 +347,18 @@ fn negative_uses_sharing_a_scramble_fail_the_independence_test() {
 /// uniform and independent of the other use, but C is 0 or 32.) z-test of the mean of (C − 16)²
 /// over 64 × 64 pixels. Uses that share a shuffle by design ([`PADDED`] leaves them out) are
 /// checked as nets in `tests/sobol.rs` instead.
-fn pairing(which: Which, a: Coord, b: Coord) -> (f64, String) {
+fn pairing(which: Which, a: Coord, b: Coord, count: u32) -> (f64, String) {
     let n = 64;
     let mut d = Vec::new();
     for x in 0..64 {
         for y in 0..64 {
+            // The first 64 points n = s · count + j of both uses, in that order.
             let mut c = 0.0;
-            for s in 0..n {
+            for i in 0..n {
+                let (s, j) = (i / count, i % count);
                 let mut smp = sampler(which, &key(21, x, y, s));
-                c += (coord(&mut *smp, a, 0, 1) < 0.5 && coord(&mut *smp, b, 0, 1) < 0.5) as u32
-                    as f64;
+                c += (coord(&mut *smp, a, j, count) < 0.5 && coord(&mut *smp, b, j, count) < 0.5)
+                    as u32 as f64;
             }
             d.push((c - 16.0) * (c - 16.0));
         }
@@ -372,10 +374,11 @@ fn pairing(which: Which, a: Coord, b: Coord) -> (f64, String) {
 /// Pairs of padded uses (single draws): not a selection and its point, and not two of the
 /// camera's and the first shading point's single draws, which share the camera's shuffle by
 /// design (C = 16 exactly; `tests/sobol.rs` checks them as one net).
-const PADDED: [(Coord, Coord); 4] = [
+const PADDED: [(Coord, Coord, u32); 5] = [
     (
         ("technique choice", dims::TECHNIQUE_CHOICE, false, 0),
         ("bsdf lobe", dims::BSDF_LOBE, false, 0),
+        1,
     ),
     (
         ("light point.x", dims::LIGHT_POINT, true, 0),
@@ -385,6 +388,7 @@ const PADDED: [(Coord, Coord); 4] = [
             true,
             0,
         ),
+        1,
     ),
     (
         ("camera.x", dims::CAMERA, true, 0),
@@ -394,28 +398,36 @@ const PADDED: [(Coord, Coord); 4] = [
             true,
             0,
         ),
+        1,
     ),
     (
         ("technique choice", dims::TECHNIQUE_CHOICE, false, 0),
         ("light select", dims::LIGHT_SELECT, false, 0),
+        1,
+    ),
+    // Several draws per pixel sample: the two techniques' points stay padded.
+    (
+        ("light point.x", dims::LIGHT_POINT, true, 0),
+        ("bsdf direction.x", dims::BSDF_DIRECTION, true, 0),
+        3,
     ),
 ];
 
 #[test]
 fn uses_are_paired_by_independent_shuffles() {
-    for (a, b) in PADDED {
-        let joint = |c: Coord| first_vertex_sobol_dimensions(c.1).is_some();
+    for (a, b, count) in PADDED {
+        let joint = |c: Coord| count == 1 && first_vertex_sobol_dimensions(c.1).is_some();
         assert!(!(joint(a) && joint(b)) && dims::selected_use(a.1) != Some(b.1));
-        let (p, what) = pairing(Which::Sobol, a, b);
-        println!("pairing {} / {}: {what}", a.0, b.0);
+        let (p, what) = pairing(Which::Sobol, a, b, count);
+        println!("pairing {} / {} (count {count}): {what}", a.0, b.0);
         assert!(p >= alpha(), "pairing {} / {}: {what}", a.0, b.0);
     }
 }
 
 #[test]
 fn negative_unshuffled_uses_fail_the_pairing_test() {
-    for (a, b) in PADDED {
-        let (p, what) = pairing(Which::Unshuffled, a, b);
+    for (a, b, count) in PADDED {
+        let (p, what) = pairing(Which::Unshuffled, a, b, count);
         println!("twin pairing {} / {}: {what}", a.0, b.0);
         assert!(p < alpha(), "unshuffled {} / {} passed: {what}", a.0, b.0);
     }
