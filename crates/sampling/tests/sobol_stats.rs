@@ -184,12 +184,29 @@ fn independence(per_scramble: &[(Vec<f64>, Vec<f64>)]) -> (f64, String) {
 
 const SPP: u32 = 16;
 
-const COORDS: [Coord; 4] = [
-    ("camera.x", dims::CAMERA, true, 0),
-    ("light select", dims::LIGHT_SELECT, false, 0),
-    ("light point.y", dims::LIGHT_POINT, true, 1),
-    ("bsdf direction.x", dims::BSDF_DIRECTION, true, 0),
-];
+// The coordinates the tests below pair up.
+const CAMERA_X: Coord = ("camera.x", dims::CAMERA, true, 0);
+const LIGHT_SELECT: Coord = ("light select", dims::LIGHT_SELECT, false, 0);
+const LIGHT_POINT_X: Coord = ("light point.x", dims::LIGHT_POINT, true, 0);
+const LIGHT_POINT_Y: Coord = ("light point.y", dims::LIGHT_POINT, true, 1);
+const BSDF_DIRECTION_X: Coord = ("bsdf direction.x", dims::BSDF_DIRECTION, true, 0);
+const BSDF_DIRECTION_Y: Coord = ("bsdf direction.y", dims::BSDF_DIRECTION, true, 1);
+const BSDF_LOBE: Coord = ("bsdf lobe", dims::BSDF_LOBE, false, 0);
+const TECHNIQUE_CHOICE: Coord = ("technique choice", dims::TECHNIQUE_CHOICE, false, 0);
+const LIGHT_POINT_X_DEPTH_1: Coord = (
+    "light point.x, depth 1",
+    dims::LIGHT_POINT + dims::PER_VERTEX,
+    true,
+    0,
+);
+const BSDF_DIRECTION_X_DEPTH_1: Coord = (
+    "bsdf direction.x, depth 1",
+    dims::BSDF_DIRECTION + dims::PER_VERTEX,
+    true,
+    0,
+);
+
+const COORDS: [Coord; 4] = [CAMERA_X, LIGHT_SELECT, LIGHT_POINT_Y, BSDF_DIRECTION_X];
 
 /// The same coordinate in horizontally (`dx = 1`) or vertically adjacent pixels, over disjoint
 /// pairs of pixels of a 128 × 128 image.
@@ -244,52 +261,15 @@ fn negative_identical_pixel_scrambles_fail_the_neighbour_test() {
 
 /// Pairs of different coordinates of one pixel sample (the second field is the draw count).
 const CROSS: [(Coord, Coord, u32); 8] = [
-    (
-        ("camera.x", dims::CAMERA, true, 0),
-        ("light point.x", dims::LIGHT_POINT, true, 0),
-        1,
-    ),
-    (
-        ("light select", dims::LIGHT_SELECT, false, 0),
-        ("light point.x", dims::LIGHT_POINT, true, 0),
-        1,
-    ),
-    (
-        ("light select", dims::LIGHT_SELECT, false, 0),
-        ("light point.y", dims::LIGHT_POINT, true, 1),
-        3,
-    ),
-    (
-        ("light point.x", dims::LIGHT_POINT, true, 0),
-        ("bsdf direction.x", dims::BSDF_DIRECTION, true, 0),
-        1,
-    ),
-    (
-        ("bsdf lobe", dims::BSDF_LOBE, false, 0),
-        ("bsdf direction.y", dims::BSDF_DIRECTION, true, 1),
-        3,
-    ),
-    (
-        ("technique choice", dims::TECHNIQUE_CHOICE, false, 0),
-        ("bsdf lobe", dims::BSDF_LOBE, false, 0),
-        1,
-    ),
-    (
-        ("light point.x", dims::LIGHT_POINT, true, 0),
-        (
-            "light point.x, depth 1",
-            dims::LIGHT_POINT + dims::PER_VERTEX,
-            true,
-            0,
-        ),
-        1,
-    ),
+    (CAMERA_X, LIGHT_POINT_X, 1),
+    (LIGHT_SELECT, LIGHT_POINT_X, 1),
+    (LIGHT_SELECT, LIGHT_POINT_Y, 3),
+    (LIGHT_POINT_X, BSDF_DIRECTION_X, 1),
+    (BSDF_LOBE, BSDF_DIRECTION_Y, 3),
+    (TECHNIQUE_CHOICE, BSDF_LOBE, 1),
+    (LIGHT_POINT_X, LIGHT_POINT_X_DEPTH_1, 1),
     // The two coordinates of one 2-D use are independent point by point, too.
-    (
-        ("bsdf direction.x", dims::BSDF_DIRECTION, true, 0),
-        ("bsdf direction.y", dims::BSDF_DIRECTION, true, 1),
-        1,
-    ),
+    (BSDF_DIRECTION_X, BSDF_DIRECTION_Y, 1),
 ];
 
 /// Two coordinates of the same pixel samples, over the 128 × 128 pixels (with `count` draws,
@@ -371,46 +351,16 @@ fn pairing(which: Which, a: Coord, b: Coord, count: u32) -> (f64, String) {
     )
 }
 
-/// Pairs of padded uses (single draws): not a selection and its point, and not two of the
+/// Pairs of padded uses (the last with 3 draws each): not a selection and its point, nor two of the
 /// camera's and the first shading point's single draws, which share the camera's shuffle by
 /// design (C = 16 exactly; `tests/sobol.rs` checks them as one net).
 const PADDED: [(Coord, Coord, u32); 5] = [
-    (
-        ("technique choice", dims::TECHNIQUE_CHOICE, false, 0),
-        ("bsdf lobe", dims::BSDF_LOBE, false, 0),
-        1,
-    ),
-    (
-        ("light point.x", dims::LIGHT_POINT, true, 0),
-        (
-            "light point.x, depth 1",
-            dims::LIGHT_POINT + dims::PER_VERTEX,
-            true,
-            0,
-        ),
-        1,
-    ),
-    (
-        ("camera.x", dims::CAMERA, true, 0),
-        (
-            "bsdf direction.x, depth 1",
-            dims::BSDF_DIRECTION + dims::PER_VERTEX,
-            true,
-            0,
-        ),
-        1,
-    ),
-    (
-        ("technique choice", dims::TECHNIQUE_CHOICE, false, 0),
-        ("light select", dims::LIGHT_SELECT, false, 0),
-        1,
-    ),
+    (TECHNIQUE_CHOICE, BSDF_LOBE, 1),
+    (LIGHT_POINT_X, LIGHT_POINT_X_DEPTH_1, 1),
+    (CAMERA_X, BSDF_DIRECTION_X_DEPTH_1, 1),
+    (TECHNIQUE_CHOICE, LIGHT_SELECT, 1),
     // Several draws per pixel sample: the two techniques' points stay padded.
-    (
-        ("light point.x", dims::LIGHT_POINT, true, 0),
-        ("bsdf direction.x", dims::BSDF_DIRECTION, true, 0),
-        3,
-    ),
+    (LIGHT_POINT_X, BSDF_DIRECTION_X, 3),
 ];
 
 #[test]
