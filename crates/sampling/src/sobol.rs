@@ -230,12 +230,6 @@ fn sobol_dimension_reversed(d: usize, index: u32) -> u32 {
     }
 }
 
-/// Sobol dimension 1 of point `index`, bit-reversed (digit d₁ in the lowest bit).
-#[inline]
-fn sobol_1_reversed(index: u32) -> u32 {
-    sobol_reversed(&SOBOL_REVERSED[0], index)
-}
-
 /// The unscrambled Sobol point `index` in dimension `d < SOBOL_DIMENSIONS`, as 32-bit fixed
 /// point: `⊕ₖ indexₖ · vₖ₊₁` over the set bits of `index` (bit 0 first), with `v` =
 /// [`SOBOL_DIRECTIONS`]`[d]`.
@@ -249,7 +243,10 @@ pub fn sobol_dimension(d: usize, index: u32) -> u32 {
 /// over the set bits of `index` (bit 0 first), with `v` = [`SOBOL_DIRECTIONS`]`[1]`.
 #[inline]
 pub fn sobol_2d(index: u32) -> [u32; 2] {
-    [index.reverse_bits(), sobol_1_reversed(index).reverse_bits()]
+    [
+        index.reverse_bits(),
+        sobol_dimension_reversed(1, index).reverse_bits(),
+    ]
 }
 
 /// The unscrambled Sobol point `index` in dimensions 0, 1 and 2 (32-bit fixed point): the first
@@ -335,7 +332,7 @@ fn owen_sobol_2d_reversed(reversed_index: u32, seeds: &UseSeeds) -> [u32; 2] {
 #[inline]
 fn shuffled_2d(shuffled: u32, seeds: &UseSeeds) -> [u32; 2] {
     let x = laine_karras_permutation(shuffled, seeds.x);
-    let y = laine_karras_permutation(sobol_1_reversed(shuffled), seeds.y);
+    let y = laine_karras_permutation(sobol_dimension_reversed(1, shuffled), seeds.y);
     // Both reversals at once: reversing the 64 bits y:x gives reverse(x):reverse(y).
     let both = ((y as u64) << 32 | x as u64).reverse_bits();
     [(both >> 32) as u32, both as u32]
@@ -609,19 +606,23 @@ mod tests {
         assert_eq!(SOBOL_DIRECTIONS[1][4], 17 << 27);
     }
 
-    /// The byte tables agree with the definition: XOR of the direction numbers of the set bits.
+    /// The byte tables of every dimension agree with the definition: XOR of the direction
+    /// numbers of the set bits.
     #[test]
     fn byte_tables_match_the_bitwise_definition() {
         let mut rng = crate::Pcg32::new(5, 6);
         for _ in 0..10_000 {
             let i = rng.next_u32();
-            let mut y = 0u32;
-            for (k, v) in SOBOL_DIRECTIONS[1].iter().enumerate() {
-                if i & (1 << k) != 0 {
-                    y ^= v;
+            for (d, directions) in SOBOL_DIRECTIONS.iter().enumerate() {
+                let mut x = 0u32;
+                for (k, v) in directions.iter().enumerate() {
+                    if i & (1 << k) != 0 {
+                        x ^= v;
+                    }
                 }
+                assert_eq!(sobol_dimension(d, i), x, "dimension {d}, point {i}");
             }
-            assert_eq!(sobol_2d(i)[1], y);
+            assert_eq!(sobol_2d(i)[1], sobol_dimension(1, i));
         }
     }
 
@@ -915,7 +916,8 @@ mod tests {
 
     /// The direction numbers are Joe & Kuo's: the initial m of each dimension and the next
     /// ones from the integer form of the recurrence, `mₖ = 2a₁mₖ₋₁ ⊕ 2²a₂mₖ₋₂ ⊕ … ⊕
-    /// 2ˢmₖ₋ₛ ⊕ mₖ₋ₛ`, worked out by hand for the first eight of each.
+    /// 2ˢmₖ₋ₛ ⊕ mₖ₋ₛ`, worked out separately (a short script, not this code) for the first eight
+    /// of each.
     #[test]
     fn direction_numbers_are_joe_and_kuo() {
         let expect: [[u32; 8]; SOBOL_DIMENSIONS] = [
@@ -931,15 +933,6 @@ mod tests {
         for (d, e) in expect.iter().enumerate() {
             let m: Vec<u32> = (0..8).map(|k| SOBOL_DIRECTIONS[d][k] >> (31 - k)).collect();
             assert_eq!(m, e, "dimension {d}");
-            for i in [1u32, 6, 255, 0x8000_0001, u32::MAX] {
-                let mut x = 0;
-                for (k, v) in SOBOL_DIRECTIONS[d].iter().enumerate() {
-                    if i & (1 << k) != 0 {
-                        x ^= v;
-                    }
-                }
-                assert_eq!(sobol_dimension(d, i), x, "dimension {d}, point {i}");
-            }
         }
     }
 

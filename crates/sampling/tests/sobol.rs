@@ -558,12 +558,13 @@ fn selection_and_selected_point_are_a_3d_net() {
 /// use past the first shading point).
 fn first_vertex_points(key: SampleKey, spp: u32, padded: bool) -> Vec<[u32; 8]> {
     let h = pixel_hash(key.seed, key.pixel());
+    let seeds = |d: u32| UseSeeds::derive(h, d, 0);
     (0..spp)
         .map(|s| {
             let mut smp = SobolSampler::for_sample(&SampleKey { index: s, ..key });
             let mut two = |d: u32| {
                 let p = if padded {
-                    let [x, y] = owen_sobol_2d(s, &UseSeeds::derive(h, d, 0));
+                    let [x, y] = owen_sobol_2d(s, &seeds(d));
                     Vec2::new(fixed_to_f32(x), fixed_to_f32(y))
                 } else {
                     smp.sample_2d(Draw::once(d))
@@ -573,9 +574,15 @@ fn first_vertex_points(key: SampleKey, spp: u32, padded: bool) -> Vec<[u32; 8]> 
             let [cx, cy] = two(dims::CAMERA);
             let [lx, ly] = two(dims::LIGHT_POINT);
             let [bx, by] = two(dims::BSDF_DIRECTION);
-            let mut smp = SobolSampler::for_sample(&SampleKey { index: s, ..key });
-            let ls = fixed(smp.sample_1d(Draw::once(dims::LIGHT_SELECT)));
-            let bl = fixed(smp.sample_1d(Draw::once(dims::BSDF_LOBE)));
+            let mut one = |sel: u32| {
+                let z = if padded {
+                    fixed_to_f32(owen_sobol_selection(s, &seeds(sel + 1), seeds(sel).x))
+                } else {
+                    smp.sample_1d(Draw::once(sel))
+                };
+                fixed(z)
+            };
+            let (ls, bl) = (one(dims::LIGHT_SELECT), one(dims::BSDF_LOBE));
             [cx, cy, lx, ly, ls, bx, by, bl]
         })
         .collect()
