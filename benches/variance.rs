@@ -531,6 +531,19 @@ pub fn timed_render_with(
     seed: u64,
     sampler: SamplerKind,
 ) -> (Film, Cost) {
+    timed_render_layers(scene, strategy, size, spp, seed, sampler, FilmLayers::IMAGE)
+}
+
+/// Renders and times one image with `sampler`, accumulating `layers`.
+pub fn timed_render_layers(
+    scene: &Loaded,
+    strategy: Strategy,
+    size: (u32, u32),
+    spp: u32,
+    seed: u64,
+    sampler: SamplerKind,
+    layers: FilmLayers,
+) -> (Film, Cost) {
     let settings = RenderSettings {
         sampler,
         width: size.0,
@@ -539,7 +552,7 @@ pub fn timed_render_with(
         time_limit: None,
         seed,
         pass_spp: spp,
-        layers: FilmLayers::IMAGE,
+        layers,
         ..Default::default()
     };
     let cpu = process_cpu_seconds();

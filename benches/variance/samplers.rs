@@ -33,13 +33,31 @@
 //! panel per row (median over the seeds at each spp, the metric's relMSE). Outputs
 //! `samplers.csv` (every render, with its spp), `samplers-table.md` and the chart next to the
 //! other outputs.
+//!
+//! ## Where the error is: pixels of rare events
+//!
+//! A scrambled net stratifies what it can resolve: an integrand feature that N points cannot
+//! straddle — a set of probability below about 2/N per sample, hit by fewer than two of a
+//! pixel's N samples on average — is found by a net's points as often, and as randomly, as by
+//! independent points (each point of a scrambled net is uniform, and the few that can land in
+//! so small a set are as good as independent). Such a pixel's error is the same for both
+//! samplers. So each row also reports how its error splits between pixels whose value comes
+//! from rare events and the rest. A pixel's events are rare when its relative per-sample
+//! variance `ρ = mean over channels of σ² / (r² + 0.01)` — σ² the variance of one sample,
+//! measured by the spread within the pixel of a render with the *independent* sampler at
+//! `ref_spp / 4` and seed [`VARIANCE_SEED`], r the reference — exceeds a threshold: an event of
+//! probability p carrying the whole pixel value has ρ ≈ 1/p. The thresholds are
+//! [`RARE_THRESHOLDS`] × N (N = [`SPP`]): ρ > N/2 is "fewer than two expected hits per render".
+//! The split is a diagnostic: the ratio the issue asks about is the one over all metric pixels,
+//! and the selection comes from a render independent of every render measured, so it favours
+//! neither sampler.
 
 use crate::{
     Cache, Fnv, Loaded, Result, load_average, load_file_selecting, median, regions, rel_mse_masked,
-    root, timed_render_with,
+    root, timed_render_layers, timed_render_with,
 };
 use veach::image_io::{RenderInfo, RgbImage, read_exr, write_exr};
-use veach::integrator::{Strategy, WeightKind};
+use veach::integrator::{FilmLayers, Strategy, WeightKind};
 use veach::lights::LightSelection;
 use veach::sampling::SamplerKind;
 use veach::scene::TriangleSampling;
@@ -50,6 +68,12 @@ pub const SPP: u32 = 64;
 pub const CHART_SPP: [u32; 2] = [4, 16];
 /// Seeds of the two references of a row (the test renders use 1 ..= seeds).
 pub const REF_SEEDS: [u64; 2] = [0x5EED_5AB0_0000_0000, 0x5EED_5AB0_0000_0001];
+/// Seed of the independent-sampler render that measures each pixel's per-sample variance
+/// (see "Where the error is").
+pub const VARIANCE_SEED: u64 = 0x5EED_5AB0_0000_0002;
+/// The thresholds of the relative per-sample variance ρ above which a pixel counts as one of
+/// rare events, as fractions of [`SPP`]: ρ > N/8, N/2, 2N.
+pub const RARE_THRESHOLDS: [f64; 3] = [0.125, 0.5, 2.0];
 
 /// One row: a scene, an estimator, a size.
 #[derive(Clone, Copy, Debug)]
@@ -158,6 +182,50 @@ fn reference(cache: &Cache, key: Fnv, scene: &Loaded, row: &Row, seed: u64) -> R
     Ok(img)
 }
 
+/// Per metric pixel (in the order of `metric`), the relative per-sample variance
+/// `ρ = mean over channels of σ² / (r² + 0.01)`, σ² measured by an independent-sampler render of
+/// `row` at `ref_spp / 4` spp and [`VARIANCE_SEED`] (see "Where the error is"), r the reference.
+fn relative_sample_variance(
+    scene: &Loaded,
+    row: &Row,
+    reference: &RgbImage,
+    metric: &[usize],
+) -> Result<Vec<f64>> {
+    let spp = (row.ref_spp / 4).max(16);
+    let layers = FilmLayers {
+        variance: true,
+        ..FilmLayers::IMAGE
+    };
+    let (film, cost) = timed_render_layers(
+        scene,
+        strategy(row),
+        row.size,
+        spp,
+        VARIANCE_SEED,
+        SamplerKind::Independent,
+        layers,
+    );
+    let var = film
+        .variance_of_mean()
+        .ok_or("the variance render did not accumulate the variance layer")?;
+    println!(
+        "  per-sample variance: independent, {spp} spp, rendered in {:.1} s",
+        cost.wall
+    );
+    Ok(metric
+        .iter()
+        .map(|&i| {
+            (0..3)
+                .map(|c| {
+                    let r = reference.pixels[i][c] as f64;
+                    var[i][c] as f64 * spp as f64 / (r * r + 0.01)
+                })
+                .sum::<f64>()
+                / 3.0
+        })
+        .collect())
+}
+
 /// One measured render.
 #[derive(Clone, Debug)]
 pub struct Measure {
@@ -177,6 +245,9 @@ pub struct Measure {
     pub rel_mse: f64,
     /// relMSE of the whole image.
     pub rel_mse_image: f64,
+    /// Per threshold of [`RARE_THRESHOLDS`], the part of `rel_mse` from the pixels of rare events
+    /// (their summed error over the metric's pixel count: `rel_mse` minus it is the rest's).
+    pub rel_mse_rare: [f64; 3],
 }
 
 /// What one row measured.
@@ -189,6 +260,8 @@ pub struct RowResult {
     pub ref_error: (f64, f64),
     /// Pixels in the metric.
     pub metric_pixels: usize,
+    /// Per threshold of [`RARE_THRESHOLDS`], the metric's pixels of rare events.
+    pub rare_pixels: [usize; 3],
 }
 
 /// Runs the sampler axis.
@@ -241,6 +314,16 @@ pub fn run(quick: bool, cache: &Cache) -> Result<Vec<RowResult>> {
             rel_mse_masked(&refs[1].pixels, &refs[0].pixels, metric.iter().copied()) / 2.0,
             veach::image_io::compare(&refs[1], &refs[0])?.rel_mse / 2.0,
         );
+        let rho = relative_sample_variance(&scene, &row, &refs[0], &metric)?;
+        let rare: [Vec<usize>; 3] = RARE_THRESHOLDS.map(|f| {
+            let threshold = f * SPP as f64;
+            metric
+                .iter()
+                .zip(&rho)
+                .filter(|&(_, &r)| r > threshold)
+                .map(|(&i, _)| i)
+                .collect()
+        });
         let _ = timed_render_with(&scene, strategy(&row), row.size, 2, 0, SamplerKind::Sobol);
         let mut measures = Vec::new();
         for seed in 1..=seeds as u64 {
@@ -260,6 +343,11 @@ pub fn run(quick: bool, cache: &Cache) -> Result<Vec<RowResult>> {
                     cpu_seconds: cost.cpu,
                     rel_mse: rel_mse_masked(&img.pixels, &refs[0].pixels, metric.iter().copied()),
                     rel_mse_image: veach::image_io::compare(&img, &refs[0])?.rel_mse,
+                    rel_mse_rare: rare.each_ref().map(|set| {
+                        rel_mse_masked(&img.pixels, &refs[0].pixels, set.iter().copied())
+                            * set.len() as f64
+                            / metric.len() as f64
+                    }),
                 });
             }
         }
@@ -269,8 +357,9 @@ pub fn run(quick: bool, cache: &Cache) -> Result<Vec<RowResult>> {
             measures,
             ref_error,
             metric_pixels: metric.len(),
+            rare_pixels: rare.each_ref().map(Vec::len),
         };
-        for line in table_rows(&r) {
+        for line in table_rows(&r).into_iter().chain(rare_rows(&r)) {
             println!("  {line}");
         }
         out.push(r);
@@ -339,13 +428,56 @@ fn table_rows(r: &RowResult) -> Vec<String> {
     ]
 }
 
+/// The header of the table of [`rare_rows`].
+const RARE_HEADER: &str = "| row | pixels of rare events (ρ > threshold) | share of independent's error | \
+     share of sobol's error | sobol / independent there (means) | sobol / independent elsewhere \
+     (means) | sobol / independent elsewhere (medians) |\n|---|---|---:|---:|---:|---:|---:|\n";
+
+/// The markdown rows of where a row's error is (see "Where the error is"): per threshold of
+/// [`RARE_THRESHOLDS`], the pixels of rare events, each sampler's share of its summed error
+/// there, and the Sobol / independent ratios of the summed errors there and elsewhere, and of
+/// the median over seeds elsewhere.
+fn rare_rows(r: &RowResult) -> Vec<String> {
+    let at = |sampler: SamplerKind| -> Vec<&Measure> {
+        r.measures
+            .iter()
+            .filter(|m| m.sampler == sampler && m.spp == SPP)
+            .collect()
+    };
+    let (s, i) = (at(SamplerKind::Sobol), at(SamplerKind::Independent));
+    let total = |m: &[&Measure]| m.iter().map(|m| m.rel_mse).sum::<f64>();
+    (0..RARE_THRESHOLDS.len())
+        .map(|k| {
+            let rare = |m: &[&Measure]| m.iter().map(|m| m.rel_mse_rare[k]).sum::<f64>();
+            let rest: fn(&Measure, usize) -> f64 = |m, k| m.rel_mse - m.rel_mse_rare[k];
+            let rest_median =
+                |m: &[&Measure]| median(&m.iter().map(|m| rest(m, k)).collect::<Vec<_>>());
+            format!(
+                "| {} | ρ > {}: {} of {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+                r.row.id,
+                RARE_THRESHOLDS[k] * SPP as f64,
+                r.rare_pixels[k],
+                r.metric_pixels,
+                rare(&i) / total(&i),
+                rare(&s) / total(&s),
+                rare(&s) / rare(&i),
+                (total(&s) - rare(&s)) / (total(&i) - rare(&i)),
+                rest_median(&s) / rest_median(&i),
+            )
+        })
+        .collect()
+}
+
 /// Writes `samplers.csv` and `samplers-table.md` into `out`.
 pub fn write(results: &[RowResult], out: &std::path::Path, header: &str) -> Result<()> {
-    let mut csv = String::from("row,sampler,spp,seed,seconds,cpu_seconds,rel_mse,rel_mse_image\n");
+    let mut csv = String::from(
+        "row,sampler,spp,seed,seconds,cpu_seconds,rel_mse,rel_mse_image,\
+         rel_mse_rare_n8,rel_mse_rare_n2,rel_mse_rare_2n\n",
+    );
     for r in results {
         for m in &r.measures {
             csv += &format!(
-                "{},{},{},{},{:.4},{:.4},{:.6e},{:.6e}\n",
+                "{},{},{},{},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
                 m.row,
                 m.sampler,
                 m.spp,
@@ -353,7 +485,10 @@ pub fn write(results: &[RowResult], out: &std::path::Path, header: &str) -> Resu
                 m.seconds,
                 m.cpu_seconds,
                 m.rel_mse,
-                m.rel_mse_image
+                m.rel_mse_image,
+                m.rel_mse_rare[0],
+                m.rel_mse_rare[1],
+                m.rel_mse_rare[2]
             );
         }
     }
@@ -364,6 +499,14 @@ pub fn write(results: &[RowResult], out: &std::path::Path, header: &str) -> Resu
     );
     for r in results {
         for line in table_rows(r) {
+            md += &line;
+            md.push('\n');
+        }
+    }
+    md += "\nWhere the error is (pixels of rare events; see the bench's module documentation):\n\n";
+    md += RARE_HEADER;
+    for r in results {
+        for line in rare_rows(r) {
             md += &line;
             md.push('\n');
         }
