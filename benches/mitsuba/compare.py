@@ -29,9 +29,21 @@ import sys
 import numpy as np
 
 
-def read_exr(path):
-    """The first three channels of an EXR as float64 (H, W, 3). Uses Mitsuba's Bitmap (which
+def read_exr(path, layer=None):
+    """The first three channels of an EXR as float64 (H, W, 3), or with `layer` the channels
+    `layer`.R, .G, .B (a veach AOV such as "variance"). Uses Mitsuba's Bitmap (which
     benches/mitsuba/install.sh installs); OpenEXR as a fallback."""
+    if layer is not None:
+        import OpenEXR  # noqa: F401  (pip install OpenEXR)
+        import Imath
+
+        f = OpenEXR.InputFile(path)
+        dw = f.header()["dataWindow"]
+        w, h = dw.max.x - dw.min.x + 1, dw.max.y - dw.min.y + 1
+        pt = Imath.PixelType(Imath.PixelType.FLOAT)
+        chans = [np.frombuffer(f.channel(f"{layer}.{c}", pt), dtype=np.float32).reshape(h, w)
+                 for c in "RGB"]
+        return np.stack(chans, axis=-1).astype(np.float64)
     try:
         import mitsuba as mi
 

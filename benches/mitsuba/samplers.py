@@ -32,8 +32,17 @@ of a render measured. The references also pass the twin check (image mean within
 Printed per row: median relMSE over the seeds of each configuration, the ratio of each
 low-discrepancy sampler to its renderer's independent (medians), and the same ratio per
 horizontal band of the image (the plates are horizontal bands: the median over the seeds of the
-band's relMSE), so the two renderers' gains can be compared plate by plate. Writes
-`--out`/samplers.json and `--out`/samplers-table.md.
+band's relMSE), so the two renderers' gains can be compared plate by plate.
+
+Also printed: where the error is (the variance bench's "pixels of rare events", issue 12). A
+pixel's relative per-sample variance ρ = mean over channels of σ²/(r² + 0.01) is measured once,
+by a veach render with `--sampler independent --aov variance` at `--ref-spp`/4 spp (seed 1001,
+independent of every render measured), r veach's reference; the pixels with ρ > N/8 and ρ > N/2
+(N = `--spp`) are those whose value comes from events rarer than about 8/N and 2/N per sample,
+which no arrangement of N points can stratify. For each configuration: the share of its summed
+error in those pixels, and each ratio's value there and elsewhere (summed errors over the
+seeds). The same pixels classify both renderers' images (the twins share the camera).
+Writes `--out`/samplers.json and `--out`/samplers-table.md.
 """
 
 import argparse
@@ -91,6 +100,8 @@ RATIOS = [
     ("Mitsuba ldsampler, polar Ward warp", "Mitsuba independent"),
 ]
 BANDS = 10
+# Thresholds of the relative per-sample variance, as fractions of the spp (see the docstring).
+RARE_THRESHOLDS = (0.125, 0.5)
 
 
 def veach_render(args, toml, spp, seed, out, extra):
@@ -101,6 +112,18 @@ def veach_render(args, toml, spp, seed, out, extra):
     if r.returncode != 0:
         raise RuntimeError(f"veach failed ({r.returncode}): {r.stderr.strip()}")
     return compare.read_exr(out)
+
+
+def relative_sample_variance(args, toml, key, size, vref):
+    """ρ per pixel from an independent-sampler veach render with the variance layer."""
+    spp = max(16, args.ref_spp // 4)
+    path = os.path.join(args.out, f"var-veach-{key}-{size}-{spp}.exr")
+    if not os.path.exists(path):
+        print(f"[{key}] veach per-sample variance, independent, {spp} spp ...", flush=True)
+        veach_render(args, toml, spp, 1001, path, ["--sampler", "independent", "--aov",
+                                                  "variance"])
+    var = compare.read_exr(path, layer="variance")
+    return (var * spp / (vref * vref + 0.01)).mean(axis=2)
 
 
 def rel_mse_map(x, r):
@@ -178,6 +201,8 @@ def main():
             print(f"[{key}] {name}: median relMSE "
                   f"{statistics.median(m.mean() for m in maps[name]):.4g}", flush=True)
 
+        rho = relative_sample_variance(args, toml, key, size, vref)
+        rare = {f: rho > f * args.spp for f in RARE_THRESHOLDS}
         med = {n: statistics.median(float(m.mean()) for m in ms) for n, ms in maps.items()}
         bands = {n: [statistics.median(b[i] for b in (band_means(m) for m in ms))
                      for i in range(BANDS)] for n, ms in maps.items()}
@@ -203,6 +228,29 @@ def main():
                 continue
             per = " | ".join(f"{bands[lo][i] / bands[base][i]:.2f}" for i in range(BANDS))
             lines.append(f"| {lo} / {base} | **{med[lo] / med[base]:.3f}** | {per} |")
+        lines.append("")
+        lines.append("Where the error is (pixels of rare events, ρ > threshold; summed errors "
+                     "over the seeds):\n")
+        lines.append("| ratio | ρ > | pixels | share of the baseline's error | share of the "
+                     "sampler's | ratio there | ratio elsewhere |")
+        lines.append("|---|---:|---:|---:|---:|---:|---:|")
+        row["rare"] = {}
+        for lo, base in RATIOS:
+            if lo not in maps:
+                continue
+            for f, mask in rare.items():
+                def summed(name, where):
+                    return sum(float(m[where].sum()) for m in maps[name])
+                lo_in, lo_all = summed(lo, mask), summed(lo, slice(None))
+                base_in, base_all = summed(base, mask), summed(base, slice(None))
+                ratio_in = lo_in / base_in if base_in > 0 else float("nan")
+                ratio_out = (lo_all - lo_in) / (base_all - base_in)
+                row["rare"].setdefault(lo, {})[str(f * args.spp)] = {
+                    "pixels": int(mask.sum()), "share_base": base_in / base_all,
+                    "share": lo_in / lo_all, "ratio_in": ratio_in, "ratio_out": ratio_out}
+                lines.append(f"| {lo} / {base} | {f * args.spp:g} | {int(mask.sum())} | "
+                             f"{base_in / base_all:.3f} | {lo_in / lo_all:.3f} | "
+                             f"{ratio_in:.3f} | {ratio_out:.3f} |")
         lines.append("")
 
     load_after = os.getloadavg()

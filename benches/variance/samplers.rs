@@ -452,15 +452,20 @@ fn rare_rows(r: &RowResult) -> Vec<String> {
             let rest: fn(&Measure, usize) -> f64 = |m, k| m.rel_mse - m.rel_mse_rare[k];
             let rest_median =
                 |m: &[&Measure]| median(&m.iter().map(|m| rest(m, k)).collect::<Vec<_>>());
+            // No pixels of rare events: no ratio there.
+            let there = if r.rare_pixels[k] == 0 {
+                "—".to_string()
+            } else {
+                format!("{:.3}", rare(&s) / rare(&i))
+            };
             format!(
-                "| {} | ρ > {}: {} of {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+                "| {} | ρ > {}: {} of {} | {:.3} | {:.3} | {there} | {:.3} | {:.3} |",
                 r.row.id,
                 RARE_THRESHOLDS[k] * SPP as f64,
                 r.rare_pixels[k],
                 r.metric_pixels,
                 rare(&i) / total(&i),
                 rare(&s) / total(&s),
-                rare(&s) / rare(&i),
                 (total(&s) - rare(&s)) / (total(&i) - rare(&i)),
                 rest_median(&s) / rest_median(&i),
             )
