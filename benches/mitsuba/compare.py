@@ -29,21 +29,25 @@ import sys
 import numpy as np
 
 
+def _read_openexr(path, names):
+    """The channels `names` of an EXR as float64 (H, W, len(names)), through OpenEXR."""
+    import OpenEXR  # noqa: F401  (pip install OpenEXR)
+    import Imath
+
+    f = OpenEXR.InputFile(path)
+    dw = f.header()["dataWindow"]
+    w, h = dw.max.x - dw.min.x + 1, dw.max.y - dw.min.y + 1
+    pt = Imath.PixelType(Imath.PixelType.FLOAT)
+    chans = [np.frombuffer(f.channel(c, pt), dtype=np.float32).reshape(h, w) for c in names]
+    return np.stack(chans, axis=-1).astype(np.float64)
+
+
 def read_exr(path, layer=None):
     """The first three channels of an EXR as float64 (H, W, 3), or with `layer` the channels
-    `layer`.R, .G, .B (a veach AOV such as "variance"). Uses Mitsuba's Bitmap (which
-    benches/mitsuba/install.sh installs); OpenEXR as a fallback."""
+    `layer`.R, .G, .B (a veach AOV such as "variance", read through OpenEXR). Uses Mitsuba's
+    Bitmap (which benches/mitsuba/install.sh installs); OpenEXR as a fallback."""
     if layer is not None:
-        import OpenEXR  # noqa: F401  (pip install OpenEXR)
-        import Imath
-
-        f = OpenEXR.InputFile(path)
-        dw = f.header()["dataWindow"]
-        w, h = dw.max.x - dw.min.x + 1, dw.max.y - dw.min.y + 1
-        pt = Imath.PixelType(Imath.PixelType.FLOAT)
-        chans = [np.frombuffer(f.channel(f"{layer}.{c}", pt), dtype=np.float32).reshape(h, w)
-                 for c in "RGB"]
-        return np.stack(chans, axis=-1).astype(np.float64)
+        return _read_openexr(path, [f"{layer}.{c}" for c in "RGB"])
     try:
         import mitsuba as mi
 
@@ -61,15 +65,7 @@ def read_exr(path, layer=None):
         return a[:, :, :3]
     except ImportError:
         pass
-    import OpenEXR  # noqa: F401  (pip install OpenEXR)
-    import Imath
-
-    f = OpenEXR.InputFile(path)
-    dw = f.header()["dataWindow"]
-    w, h = dw.max.x - dw.min.x + 1, dw.max.y - dw.min.y + 1
-    pt = Imath.PixelType(Imath.PixelType.FLOAT)
-    chans = [np.frombuffer(f.channel(c, pt), dtype=np.float32).reshape(h, w) for c in "RGB"]
-    return np.stack(chans, axis=-1).astype(np.float64)
+    return _read_openexr(path, "RGB")
 
 
 def rel_mse(x, r):

@@ -235,12 +235,14 @@ def main():
                      "sampler's | ratio there | ratio elsewhere |")
         lines.append("|---|---:|---:|---:|---:|---:|---:|")
         row["rare"] = {}
+
+        def summed(name, where):
+            return sum(float(m[where].sum()) for m in maps[name])
+
         for lo, base in RATIOS:
             if lo not in maps:
                 continue
             for f, mask in rare.items():
-                def summed(name, where):
-                    return sum(float(m[where].sum()) for m in maps[name])
                 lo_in, lo_all = summed(lo, mask), summed(lo, slice(None))
                 base_in, base_all = summed(base, mask), summed(base, slice(None))
                 ratio_in = lo_in / base_in if base_in > 0 else float("nan")

@@ -247,7 +247,7 @@ pub struct Measure {
     pub rel_mse_image: f64,
     /// Per threshold of [`RARE_THRESHOLDS`], the part of `rel_mse` from the pixels of rare events
     /// (their summed error over the metric's pixel count: `rel_mse` minus it is the rest's).
-    pub rel_mse_rare: [f64; 3],
+    pub rel_mse_rare: [f64; RARE_THRESHOLDS.len()],
 }
 
 /// What one row measured.
@@ -261,7 +261,7 @@ pub struct RowResult {
     /// Pixels in the metric.
     pub metric_pixels: usize,
     /// Per threshold of [`RARE_THRESHOLDS`], the metric's pixels of rare events.
-    pub rare_pixels: [usize; 3],
+    pub rare_pixels: [usize; RARE_THRESHOLDS.len()],
 }
 
 /// Runs the sampler axis.
@@ -315,7 +315,7 @@ pub fn run(quick: bool, cache: &Cache) -> Result<Vec<RowResult>> {
             veach::image_io::compare(&refs[1], &refs[0])?.rel_mse / 2.0,
         );
         let rho = relative_sample_variance(&scene, &row, &refs[0], &metric)?;
-        let rare: [Vec<usize>; 3] = RARE_THRESHOLDS.map(|f| {
+        let rare: [Vec<usize>; RARE_THRESHOLDS.len()] = RARE_THRESHOLDS.map(|f| {
             let threshold = f * SPP as f64;
             metric
                 .iter()
@@ -449,9 +449,13 @@ fn rare_rows(r: &RowResult) -> Vec<String> {
     (0..RARE_THRESHOLDS.len())
         .map(|k| {
             let rare = |m: &[&Measure]| m.iter().map(|m| m.rel_mse_rare[k]).sum::<f64>();
-            let rest: fn(&Measure, usize) -> f64 = |m, k| m.rel_mse - m.rel_mse_rare[k];
-            let rest_median =
-                |m: &[&Measure]| median(&m.iter().map(|m| rest(m, k)).collect::<Vec<_>>());
+            let rest_median = |m: &[&Measure]| {
+                median(
+                    &m.iter()
+                        .map(|m| m.rel_mse - m.rel_mse_rare[k])
+                        .collect::<Vec<_>>(),
+                )
+            };
             // No pixels of rare events: no ratio there.
             let there = if r.rare_pixels[k] == 0 {
                 "—".to_string()
